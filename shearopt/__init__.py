@@ -1,0 +1,42 @@
+"""shearopt: shear force feedback of flexible robot arms, in numbers you can check.
+
+A toolkit around Luo, Kitamura and Guo, "Shear force feedback control of
+flexible robot arms" (IEEE Trans. Robotics and Automation, 1995): a CasADi
+modal model of the cantilever on its cart with automatic linearization, the
+exact spectrum of the closed-loop PDE, stability maps, sampled-data analysis,
+simulations of the paper's experiments and the paper's bounds.
+
+Units are SI throughout: lengths [m], times [s], voltages [V], alpha = EI/(rho A)
+[N m^3 kg^-1]. The gain k multiplies the root shear w'''(t, 0) in [m^-2], so
+the effective velocity gain of the paper's (16) is ``servo_gain * k``.
+"""
+
+from .bounds import BoundsReport, paper_bounds
+from .exact import ExactSpectrum, characteristic_function, eigenfunction, exact_spectrum
+from .linear import DiscreteModel, LinearModel
+from .model import ModalModel
+from .modes import ModeSet, cantilever_modes, cantilever_roots, first_eigenvalue, static_deflection
+from .params import PAPER_LAMBDA1, ArmParams, Gains
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ArmParams",
+    "Gains",
+    "PAPER_LAMBDA1",
+    "ModeSet",
+    "cantilever_modes",
+    "cantilever_roots",
+    "first_eigenvalue",
+    "static_deflection",
+    "ModalModel",
+    "LinearModel",
+    "DiscreteModel",
+    "exact_spectrum",
+    "ExactSpectrum",
+    "characteristic_function",
+    "eigenfunction",
+    "paper_bounds",
+    "BoundsReport",
+    "__version__",
+]

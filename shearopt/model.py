@@ -1,0 +1,294 @@
+"""The modal beam-plus-cart model, built once in CasADi.
+
+State layout (``ModalModel.state_names``), all SI:
+
+=============  ==========================================  ===========
+name           meaning                                     unit
+=============  ==========================================  ===========
+``x``          cart position                               [m]
+``I``          PI integral, int (x - xd) dt                [m s]
+``v``          cart velocity (only with a motor lag or a   [m s^-1]
+               torque drive; the ideal servo has x_t = cV)
+``q1..qN``     modal coordinates of the relative           [m^3/2]
+               deflection, w = sum phi_n q_n
+``qr``         residual mode (``residual=True`` only)      [m^3/2]
+``dq1..``      modal velocities                            [m^3/2 s^-1]
+=============  ==========================================  ===========
+
+Inputs: ``xd`` [m], ``xd_t`` [m s^-1], ``xd_tt`` [m s^-2] (the reference and
+its derivatives: the tracking feedforward (19) is xd_t / c, and the ideal
+servo's cart acceleration needs xd_tt). Parameters: the gains (k, k1, k2).
+
+Sign conventions: w and x point the same way; the cart acceleration loads
+the beam as -x_tt (paper (1)); the law is V = xd_t/c - k1 e - k2 I - k s with
+e = x - xd, so k > 0 with the shear signal s = w'''(t, 0) is the damping sign
+(E_abs' = -alpha c k w'''(t,0)^2 for k1 = k2 = 0).
+
+The shear signal. The plain series sum phi_n'''(0) q_n equals
+-(1/alpha) sum gamma_n omega_n^2 q_n term by term, and misses the mass of the
+modes above N: its error is (l (1 + mu) - sum gamma_n^2) x_tt / alpha, which
+decays only like 1/N. With ``residual=True`` one extra coordinate (the
+residual mode, see :mod:`shearopt.modes`) carries exactly that missing mass,
+so the exact root force balance alpha w'''(0) = int w_tt + m w_tt(l) +
+l (1+mu) x_tt holds, and the retained modes' missing static compliance; every
+output gets the matching static correction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from .linear import LinearModel
+from .modes import ModeSet, cantilever_modes, static_deflection
+from .params import ArmParams, Gains
+
+__all__ = ["ModalModel", "OUTPUT_UNITS"]
+
+OUTPUT_UNITS = {
+    "x": "m",
+    "tip": "m",
+    "deflection": "m",
+    "shear": "m^-2",
+    "voltage": "V",
+    "root_strain": "m^-1",
+    "root_shear": "m^-2",
+    "cart_velocity": "m s^-1",
+    "cart_acceleration": "m s^-2",
+}
+INPUT_NAMES = ("xd", "xd_t", "xd_tt")
+
+
+@dataclass(frozen=True)
+class _Coefficients:
+    tip: NDArray[Any]
+    strain: NDArray[Any]
+    shear: NDArray[Any]  # point shear w'''(0)
+    sensor: NDArray[Any]  # the chosen shear sensor
+    omega: NDArray[Any]
+    gamma: NDArray[Any]
+
+
+def _coefficients(params: ArmParams, modes: ModeSet) -> _Coefficients:
+    length, eps = params.length, params.gauge_spacing
+    pts = np.array([0.0, eps, length])
+    d0 = modes.shape(pts, 0)
+    d2 = modes.shape(pts, 2)
+    d3 = modes.shape(pts, 3)
+    tip, strain, strain_eps, shear = d0[:, 2], d2[:, 0], d2[:, 1], d3[:, 0]
+    gauges = (strain_eps - strain) / eps
+    omega, gamma = modes.omega.copy(), modes.gamma.copy()
+    rows = [tip, strain, shear, gauges]
+    if modes.residual is not None:
+        res = modes.residual
+        ws = {
+            "tip": static_deflection(params, length, 0),
+            "strain": static_deflection(params, 0.0, 2),
+            "shear": static_deflection(params, 0.0, 3),
+        }
+        ws["gauges"] = (static_deflection(params, eps, 2) - ws["strain"]) / eps
+        quasi = -gamma / omega**2  # static modal response per unit acceleration
+        new_rows = []
+        for row, key in zip(rows, ("tip", "strain", "shear", "gauges")):
+            tail = float(ws[key]) - float(row @ quasi)
+            new_rows.append(np.append(row, -tail * res.omega**2 / res.gamma))
+        rows = new_rows
+        omega = np.append(omega, res.omega)
+        gamma = np.append(gamma, res.gamma)
+    tip, strain, shear, gauges = rows
+    sensor = shear if params.sensor == "point" else gauges
+    return _Coefficients(tip, strain, shear, sensor, omega, gamma)
+
+
+class ModalModel:
+    """The closed loop of the paper as a CasADi model of N cantilever modes.
+
+    Parameters
+    ----------
+    params : ArmParams
+        Arm, drive, sensor and controller configuration.
+    n_modes : int
+        Number of retained cantilever modes N >= 1. [-]
+    residual : bool
+        Add the residual mode that restores the exact root force balance
+        (recommended); False keeps the plain truncated series. [-]
+
+    Attributes
+    ----------
+    ode : casadi.Function
+        ``ode(z, u, gains) -> z_dot``.
+    out : casadi.Function
+        ``out(z, u, gains) -> y`` in the order of ``output_names``.
+    jacobians : casadi.Function
+        ``jacobians(z, u, gains) -> (A, B, C, D)``, from casadi.jacobian.
+
+    Examples
+    --------
+    >>> m = ModalModel(ArmParams.paper(), n_modes=8)
+    >>> lin = m.linearize(Gains.paper_set_point())
+    >>> bool(lin.spectral_abscissa() < 0)
+    True
+    """
+
+    def __init__(self, params: ArmParams, n_modes: int = 16, residual: bool = True) -> None:
+        if not isinstance(params, ArmParams):
+            raise ValueError("params must be an ArmParams")
+        if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 1:
+            raise ValueError(f"n_modes must be an integer >= 1 [-], got {n_modes!r}")
+        self.params = params
+        self.n_modes = int(n_modes)
+        self.residual = bool(residual)
+        self.modes = cantilever_modes(params, self.n_modes, residual=self.residual)
+        self.coef = _coefficients(params, self.modes)
+        self._build()
+
+    # -- construction ---------------------------------------------------------
+    @property
+    def has_velocity_state(self) -> bool:
+        return not self.params.ideal_servo
+
+    def _build(self) -> None:
+        p, cf = self.params, self.coef
+        m = cf.omega.size
+        names = ["x", "I"] + (["v"] if self.has_velocity_state else [])
+        qn = [f"q{i + 1}" for i in range(self.n_modes)] + (["qr"] if self.residual else [])
+        names += qn + ["d" + s for s in qn]
+        self.state_names = tuple(names)
+        self.input_names = INPUT_NAMES
+        self.output_names = tuple(OUTPUT_UNITS)
+        nz = len(names)
+        z = ca.SX.sym("z", nz)
+        u = ca.SX.sym("u", 3)
+        g = ca.SX.sym("gains", 3)
+        k, k1, k2 = g[0], g[1], g[2]
+        xd, xd_t, xd_tt = u[0], u[1], u[2]
+        c = p.servo_gain
+        x, integ = z[0], z[1]
+        off = 3 if self.has_velocity_state else 2
+        q = z[off : off + m]
+        dq = z[off + m : off + 2 * m]
+        om = ca.DM(cf.omega)
+        gam = ca.DM(cf.gamma)
+        zeta = p.damping_ratio
+        e = x - xd
+        if p.controller == "shear":
+            sig, dsig_dq = ca.dot(ca.DM(cf.sensor), q), cf.sensor
+        elif p.controller == "strain":
+            sig, dsig_dq = ca.dot(ca.DM(cf.strain), q), cf.strain
+        else:
+            sig, dsig_dq = ca.dot(ca.DM(cf.sensor), dq), None
+        v_cmd = xd_t / c - k1 * e - k2 * integ - k * sig
+        if p.voltage_limit is None:
+            volt, slope = v_cmd, ca.SX(1.0)
+        else:
+            lim = p.voltage_limit
+            volt = ca.fmin(ca.fmax(v_cmd, -lim), lim)
+            slope = ca.if_else(ca.fabs(v_cmd) < lim, 1.0, 0.0)
+        if p.ideal_servo:
+            x_t = c * volt
+            assert dsig_dq is not None  # shear_rate is refused with the ideal servo
+            dv_cmd = xd_tt / c - k1 * (x_t - xd_t) - k2 * e - k * ca.dot(ca.DM(dsig_dq), dq)
+            acc = c * slope * dv_cmd
+            head = [x_t, e]
+        else:
+            v = z[2]
+            x_t = v
+            if p.motor == "velocity":
+                acc = (c * volt - v) / p.motor_lag
+            else:
+                acc = c * volt / p.motor_lag
+            head = [x_t, e, acc]
+        ddq = -(om**2) * q - 2 * zeta * om * dq - gam * acc
+        zdot = ca.vertcat(*head, dq, ddq)
+        defl = ca.dot(ca.DM(cf.tip), q)
+        sensed = ca.dot(ca.DM(cf.sensor), q)
+        y = ca.vertcat(
+            x,
+            x + defl,
+            defl,
+            sensed,
+            volt,
+            ca.dot(ca.DM(cf.strain), q),
+            ca.dot(ca.DM(cf.shear), q),
+            x_t,
+            acc,
+        )
+        self.ode = ca.Function("ode", [z, u, g], [zdot], ["z", "u", "gains"], ["zdot"])
+        self.out = ca.Function("out", [z, u, g], [y], ["z", "u", "gains"], ["y"])
+        self.jacobians = ca.Function(
+            "jacobians",
+            [z, u, g],
+            [ca.jacobian(zdot, z), ca.jacobian(zdot, u), ca.jacobian(y, z), ca.jacobian(y, u)],
+            ["z", "u", "gains"],
+            ["A", "B", "C", "D"],
+        )
+        # The gains enter affinely when there is no saturation: A = A0 + k Ak + k1 A1 + k2 A2.
+        self._z, self._u, self._g = z, u, g
+        self._zdot = zdot
+
+    # -- use --------------------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+    def _gain_vector(self, gains: Gains | NDArray[Any] | list[float]) -> NDArray[Any]:
+        if isinstance(gains, Gains):
+            return np.array(gains.as_array())
+        arr = np.asarray(gains, dtype=float)
+        if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+            raise ValueError("gains must be a Gains or three finite numbers (k, k1, k2)")
+        return arr
+
+    def _point(self, x0: object, u0: object) -> tuple[NDArray[Any], NDArray[Any]]:
+        z = np.zeros(self.n_states) if x0 is None else np.asarray(x0, dtype=float)
+        u = np.zeros(3) if u0 is None else np.asarray(u0, dtype=float)
+        if z.shape != (self.n_states,) or not np.all(np.isfinite(z)):
+            raise ValueError(f"x0 must be {self.n_states} finite state values (see state_names)")
+        if u.shape != (3,) or not np.all(np.isfinite(u)):
+            raise ValueError("u0 must be three finite values (xd [m], xd_t [m/s], xd_tt [m/s^2])")
+        return z, u
+
+    def linearize(
+        self, gains: Gains | NDArray[Any] | list[float], x0: object = None, u0: object = None
+    ) -> LinearModel:
+        """Linearize about (x0, u0) with CasADi Jacobians (default: the origin).
+
+        Parameters
+        ----------
+        gains : Gains
+            Controller gains (k [V m^2], k1 [V/m], k2 [V/(m s)]).
+        x0 : array, optional
+            Operating state in the order of ``state_names`` (SI units).
+        u0 : array, optional
+            Operating input (xd [m], xd_t [m/s], xd_tt [m/s^2]).
+        """
+        g = self._gain_vector(gains)
+        z, u = self._point(x0, u0)
+        a, b, c, d = (np.array(mat, dtype=float) for mat in self.jacobians(z, u, g))
+        units = {"xd": "m", "xd_t": "m s^-1", "xd_tt": "m s^-2", **OUTPUT_UNITS}
+        return LinearModel(a, b, c, d, self.state_names, self.input_names, self.output_names, units)
+
+    def affine_matrices(self) -> tuple[NDArray[Any], ...]:
+        """(A0, Ak, Ak1, Ak2) with A(gains) = A0 + k Ak + k1 Ak1 + k2 Ak2 (no saturation
+        active), from CasADi Jacobians at unit gains. Used by the batched maps."""
+        if self.params.voltage_limit is not None:
+            raise ValueError(
+                "affine_matrices needs voltage_limit=None (the saturation is not affine)"
+            )
+        z = np.zeros(self.n_states)
+        u = np.zeros(3)
+        a0 = np.array(self.jacobians(z, u, np.zeros(3))[0])
+        out = [a0]
+        for i in range(3):
+            e = np.zeros(3)
+            e[i] = 1.0
+            out.append(np.array(self.jacobians(z, u, e)[0]) - a0)
+        return tuple(out)
+
+    def eigenvalues(self, gains: Gains | NDArray[Any] | list[float]) -> NDArray[Any]:
+        """Closed-loop eigenvalues at the origin. [s^-1]"""
+        return self.linearize(gains).eigenvalues()

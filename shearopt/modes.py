@@ -1,0 +1,294 @@
+"""Cantilever modes of the arm, clamped on the cart and free (or carrying a
+tip mass) at the far end.
+
+The modes solve alpha phi'''' = omega^2 phi with phi(0) = phi'(0) = 0,
+phi''(l) = 0 and alpha phi'''(l) = -m omega^2 phi(l), m = payload_ratio * l,
+and are mass-normalised: int_0^l phi^2 dr + m phi(l)^2 = 1 [-], so
+phi has units [m^-1/2] and a modal coordinate q_n has units [m^3/2].
+
+Everything is evaluated in a form that neither overflows nor cancels up to
+thousands of modes: the growing hyperbolic parts are written as
+e^{beta (r - l)} times bounded factors, and the integrals use closed forms
+that follow from the frequency equation (gamma_n = -phi_n'''(0) / beta_n^4,
+and the normalisation integral from the identity for int phi^2).
+
+The module also builds the *residual mode* used by :class:`~shearopt.ModalModel`
+with ``residual=True``: one extra coordinate that carries the modal mass that
+the N retained modes miss (l (1 + mu) - sum gamma_n^2) at a frequency chosen so
+that it also has the retained modes' missing static compliance. Its
+quasi-static response restores the root force balance
+alpha w'''(t, 0) = int w_tt dr + m w_tt(l) + l (1 + mu) x_tt exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .params import ArmParams
+
+__all__ = [
+    "cantilever_roots",
+    "ModeSet",
+    "cantilever_modes",
+    "static_deflection",
+    "first_eigenvalue",
+]
+
+FloatArray = NDArray[Any]
+
+
+def _freq_fun(x: FloatArray, mu: float) -> FloatArray:
+    """(1 + cos x cosh x + mu x (cos x sinh x - sin x cosh x)) / cosh x."""
+    sech = 1.0 / np.cosh(np.minimum(x, 700.0))
+    th = np.tanh(x)
+    return np.cos(x) + sech + mu * x * (np.cos(x) * th - np.sin(x))
+
+
+def cantilever_roots(n_modes: int, payload_ratio: float = 0.0) -> FloatArray:
+    """Dimensionless roots beta_n l of the cantilever frequency equation.
+
+    Without payload: 1 + cos(b) cosh(b) = 0. With tip mass ratio mu:
+    1 + cos b cosh b + mu b (cos b sinh b - sin b cosh b) = 0 (the classical
+    clamped/tip-mass equation). The n-th root lies in ((n-1) pi, n pi); it is
+    found by bisection on that bracket and polished by Newton steps.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of roots. [-]
+    payload_ratio : float
+        Tip mass over beam mass. [-]
+
+    Examples
+    --------
+    >>> np.round(cantilever_roots(3), 8)
+    array([1.87510407, 4.69409113, 7.85475744])
+    """
+    if int(n_modes) != n_modes or n_modes < 1:
+        raise ValueError(f"n_modes must be an integer >= 1 [-], got {n_modes!r}")
+    n = np.arange(1, int(n_modes) + 1, dtype=float)
+    lo = (n - 1.0) * np.pi
+    hi = n * np.pi
+    mu = float(payload_ratio)
+    flo = _freq_fun(lo, mu)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        fm = _freq_fun(mid, mu)
+        same = np.sign(fm) == np.sign(flo)
+        lo = np.where(same, mid, lo)
+        flo = np.where(same, fm, flo)
+        hi = np.where(same, hi, mid)
+    x = 0.5 * (lo + hi)
+    for _ in range(3):  # Newton polish with a central-difference slope
+        h = 1e-7 * np.maximum(x, 1.0)
+        d = (_freq_fun(x + h, mu) - _freq_fun(x - h, mu)) / (2 * h)
+        step = _freq_fun(x, mu) / d
+        x = np.where(np.abs(step) < 1e-6, x - step, x)
+    return x
+
+
+def first_eigenvalue(params: ArmParams) -> float:
+    """lambda_1 = alpha beta_1^4, the smallest eigenvalue of alpha d^4/dx^4 on the
+    clamped-free beam (with the tip mass when payload_ratio > 0). [rad^2 s^-2]
+
+    Examples
+    --------
+    >>> round(first_eigenvalue(ArmParams.paper()), 3)
+    7527.115
+    """
+    b = cantilever_roots(1, params.payload_ratio)[0] / params.length
+    return float(params.alpha * b**4)
+
+
+@dataclass(frozen=True)
+class _Residual:
+    gamma: float  # participation sqrt(missing mass) [m^1/2]
+    omega: float  # frequency [rad/s]
+    compliance: float  # missing static compliance sum_{n>N} gamma^2/omega^2 [m s^2]
+
+
+@dataclass(frozen=True)
+class ModeSet:
+    """N mass-normalised cantilever modes (and the residual mode's data).
+
+    Attributes
+    ----------
+    length : float
+        Beam length. [m]
+    alpha : float
+        EI / (rho A). [N m^3 kg^-1]
+    payload_ratio : float
+        Tip mass over beam mass. [-]
+    beta : ndarray
+        Wavenumbers beta_n. [m^-1]
+    omega : ndarray
+        Natural frequencies alpha^(1/2) beta_n^2. [rad s^-1]
+    gamma : ndarray
+        Participation factors int phi_n dr + m phi_n(l). [m^1/2]
+    """
+
+    length: float
+    alpha: float
+    payload_ratio: float
+    beta: FloatArray
+    omega: FloatArray
+    gamma: FloatArray
+    sigma: FloatArray = field(repr=False)
+    scale: FloatArray = field(repr=False)
+    residual: _Residual | None = field(default=None, repr=False)
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.beta.size)
+
+    @property
+    def tip_mass(self) -> float:
+        """Tip mass over mass per length, mu l. [m]"""
+        return self.payload_ratio * self.length
+
+    def shape(self, r: ArrayLike, derivative: int = 0) -> FloatArray:
+        """phi_n^{(derivative)}(r), shape (n_modes, len(r)). [m^(-1/2 - derivative)]"""
+        rr = np.atleast_1d(np.asarray(r, dtype=float))
+        if np.any(rr < 0) or np.any(rr > self.length * (1 + 1e-12)):
+            raise ValueError(f"r must lie in [0, length={self.length}] [m]")
+        return _shape(self.beta, self.sigma, self.scale, self.length, rr, derivative)
+
+
+def _shape(
+    beta: FloatArray,
+    sigma: FloatArray,
+    scale: FloatArray,
+    length: float,
+    r: FloatArray,
+    derivative: int,
+) -> FloatArray:
+    b = beta[:, None]
+    x = (beta * length)[:, None]
+    br = b * r[None, :]
+    ex = np.exp(-x)
+    denom = 1.0 - ex * ex + 2.0 * ex * np.sin(x)
+    # (1 - sigma) e^{beta r} / 2 and (1 + sigma) e^{-beta r} / 2, both bounded.
+    e_plus = np.exp(b * (r[None, :] - length)) * (np.sin(x) - np.cos(x) - ex) / denom
+    e_minus = 0.5 * (1.0 + sigma[:, None]) * np.exp(-br)
+    s = sigma[:, None]
+    c, sn = np.cos(br), np.sin(br)
+    d = derivative % 4
+    if d == 0:
+        core = e_plus + e_minus - c + s * sn
+    elif d == 1:
+        core = e_plus - e_minus + sn + s * c
+    elif d == 2:
+        core = e_plus + e_minus + c - s * sn
+    else:
+        core = e_plus - e_minus - sn - s * c
+    # d^4/dr^4 phi = beta^4 phi: higher derivatives cycle.
+    return np.asarray(scale[:, None] * b**derivative * core, dtype=float)
+
+
+def _sigma(x: FloatArray) -> FloatArray:
+    ex = np.exp(-x)
+    return (1.0 + ex * ex + 2.0 * ex * np.cos(x)) / (1.0 - ex * ex + 2.0 * ex * np.sin(x))
+
+
+def _build(length: float, alpha: float, mu: float, n: int) -> tuple[FloatArray, ...]:
+    bl = cantilever_roots(n, mu)
+    beta = bl / length
+    sigma = _sigma(bl)
+    one = np.ones(n)
+    tip = np.array([length])
+    m = mu * length
+    # Unnormalised shape at the tip (scale 1).
+    p0 = _shape(beta, sigma, one, length, tip, 0)[:, 0]
+    p1 = _shape(beta, sigma, one, length, tip, 1)[:, 0]
+    # int_0^l phi^2 from the identity for phi'''' = beta^4 phi, with phi''(l) = 0 and
+    # phi'''(l) = -m beta^4 phi(l): (l/4) phi(l)^2 (1 - 3 mu) + (m l / 2) phi'(l) phi(l).
+    integral = 0.25 * length * p0**2 * (1.0 - 3.0 * mu) + 0.5 * m * length * p1 * p0
+    scale = 1.0 / np.sqrt(integral + m * p0**2)
+    omega = np.sqrt(alpha) * beta**2
+    gamma = 2.0 * sigma * scale / beta  # = -phi'''(0) / beta^4
+    return beta, omega, gamma, sigma, scale
+
+
+def static_deflection(params: ArmParams, r: ArrayLike, derivative: int = 0) -> FloatArray:
+    """Static relative deflection per unit cart acceleration, d^j w_s / dr^j (r).
+
+    Solves alpha w'''' = -1 with the clamped root and the tip condition
+    alpha w'''(l) = m (tip mass inertia), m = payload_ratio * l:
+    w_s = -(r^4/24 - l r^3/6 + l^2 r^2/4)/alpha - m (l r^2/2 - r^3/6)/alpha.
+    So w_s'''(0) = l (1 + mu) / alpha and w_s''(0) = -(l^2/2 + m l) / alpha.
+    [m^(1 - derivative) per m s^-2]
+    """
+    r = np.asarray(r, dtype=float)
+    a, length, m = params.alpha, params.length, params.payload_ratio * params.length
+    if derivative == 0:
+        out = -(r**4 / 24 - length * r**3 / 6 + length**2 * r**2 / 4) - m * (
+            length * r**2 / 2 - r**3 / 6
+        )
+    elif derivative == 1:
+        out = -(r**3 / 6 - length * r**2 / 2 + length**2 * r / 2) - m * (length * r - r**2 / 2)
+    elif derivative == 2:
+        out = -((length - r) ** 2) / 2 - m * (length - r)
+    elif derivative == 3:
+        out = (length - r) + m + 0.0 * r
+    else:
+        raise ValueError("derivative must be 0, 1, 2 or 3 [-]")
+    return np.asarray(out / a, dtype=float)
+
+
+def static_compliance(params: ArmParams) -> float:
+    """sum_n gamma_n^2 / omega_n^2 over all modes, in closed form:
+    -(int w_s dr + m w_s(l)) = (l^5 / alpha)(1/20 + mu/4 + mu^2/3). [m s^2]"""
+    mu = params.payload_ratio
+    return params.length**5 / params.alpha * (1 / 20 + mu / 4 + mu**2 / 3)
+
+
+def cantilever_modes(
+    params: ArmParams, n_modes: int, residual: bool = False, tail_modes: int = 4000
+) -> ModeSet:
+    """The first ``n_modes`` modes of the arm, and optionally the residual mode.
+
+    Parameters
+    ----------
+    params : ArmParams
+        The arm. Only alpha, length and payload_ratio are used.
+    n_modes : int
+        Number of retained modes N >= 1. [-]
+    residual : bool
+        Also build the residual mode (missing mass and missing static
+        compliance of the modes above N). [-]
+    tail_modes : int
+        Number of modes above N summed explicitly for the missing compliance;
+        the rest of the tail (it decays like n^-6) is added as n/5 times the
+        last term. [-]
+
+    Examples
+    --------
+    >>> ms = cantilever_modes(ArmParams.paper(), 3)
+    >>> np.round(ms.beta * 0.6, 6)
+    array([1.875104, 4.694091, 7.854757])
+    """
+    if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 1:
+        raise ValueError(f"n_modes must be an integer >= 1 [-], got {n_modes!r}")
+    n_modes = int(n_modes)
+    length, alpha, mu = params.length, params.alpha, params.payload_ratio
+    if residual:
+        beta, omega, gamma, sigma, scale = _build(length, alpha, mu, n_modes + tail_modes)
+        g2 = gamma**2
+        missing_mass = params.mass_length - float(np.sum(g2[:n_modes]))
+        comp_terms = g2[n_modes:] / omega[n_modes:] ** 2
+        compliance = float(np.sum(comp_terms[::-1]) + comp_terms[-1] * (n_modes + tail_modes) / 5)
+        if missing_mass <= 0 or compliance <= 0:
+            raise ValueError("residual mode is degenerate: n_modes too large for float64")
+        res = _Residual(
+            gamma=float(np.sqrt(missing_mass)),
+            omega=float(np.sqrt(missing_mass / compliance)),
+            compliance=compliance,
+        )
+        sl = slice(0, n_modes)
+        return ModeSet(length, alpha, mu, beta[sl], omega[sl], gamma[sl], sigma[sl], scale[sl], res)
+    beta, omega, gamma, sigma, scale = _build(length, alpha, mu, n_modes)
+    return ModeSet(length, alpha, mu, beta, omega, gamma, sigma, scale, None)

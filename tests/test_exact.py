@@ -1,0 +1,85 @@
+"""The exact spectrum of the closed-loop PDE."""
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from shearopt import ArmParams, Gains, characteristic_function, eigenfunction, exact_spectrum
+from shearopt.exact import _F_exponential, _F_krylov, _Loop
+
+
+def test_open_loop_is_the_cantilever(paper):
+    """k = k1 = k2 = 0 with the cart held by the zero gains: the oscillatory zeros are
+    i omega_n, with beta_n l from Blevins' table (1.87510407, 4.69409113, ...)."""
+    sp = exact_spectrum(paper, Gains(0.0, 0.0, 0.0), omega_max=3000.0)
+    om = np.sqrt(paper.alpha) * (np.array([1.87510407, 4.69409113, 7.85475744]) / paper.length) ** 2
+    np.testing.assert_allclose(sp.oscillatory(3).imag, om, rtol=1e-8)
+    np.testing.assert_allclose(sp.oscillatory(3).real, 0, atol=1e-9)
+
+
+def test_tip_mass_condition_reproduces_classical_equation():
+    """With k = 0 the exact function's zeros solve Blevins' tip-mass equation."""
+    mu = 0.8
+    p = ArmParams.paper().replace(payload_ratio=mu)
+    sp = exact_spectrum(p, Gains(0.0, 0.0, 0.0), omega_max=1500.0)
+
+    def f(b):
+        return (
+            1 + np.cos(b) * np.cosh(b) + mu * b * (np.cos(b) * np.sinh(b) - np.sin(b) * np.cosh(b))
+        )
+
+    b1 = brentq(f, 0.5, np.pi)
+    w1 = np.sqrt(p.alpha) * (b1 / p.length) ** 2
+    assert sp.oscillatory(1)[0].imag == pytest.approx(w1, rel=1e-9)
+
+
+def test_two_evaluations_agree(paper, paper_gains):
+    loop = _Loop.of(paper, paper_gains)
+    s = np.array([80j, -5 + 100j, 500j, 30 + 2000j, -3000.0 + 0j])
+    g, m = _F_exponential(loop, s)
+    np.testing.assert_allclose(_F_krylov(loop, s), g * np.exp(m), rtol=1e-9)
+
+
+def test_count_and_refinement(paper, paper_gains):
+    sp = exact_spectrum(paper, paper_gains, omega_max=1e4)
+    assert sp.counted == sp.eigenvalues.size
+    assert np.all(sp.residual < 1e-10)
+    f = np.abs(characteristic_function(paper, paper_gains, sp.oscillatory(3)))
+    f_near = np.abs(characteristic_function(paper, paper_gains, sp.oscillatory(3) * (1 + 1e-6)))
+    assert np.all(f < 1e-4 * f_near)
+
+
+def test_fast_real_eigenvalue_matches_asymptote(paper, paper_gains):
+    """The fast real root approaches -alpha^(3/2)/(2 c^2 k^2) (semi-infinite beam root
+    impedance -(1+i) beta^3, derived in shearopt.exact) as k -> 0."""
+    for k in (0.85, 0.3):
+        g = paper_gains.replace(k=k)
+        fast = exact_spectrum(paper, g, omega_max=1000.0).real()[0]
+        asym = -(paper.alpha**1.5) / (2 * (paper.servo_gain * k) ** 2)
+        assert fast == pytest.approx(asym, rel=0.02)
+
+
+def test_energy_identity_factor(paper):
+    """For y = w'' and k1 = k2 = 0, E(t) of (13) obeys E' = -c k [y_t'(root)]^2: checked
+    on exact eigenmodes, where E' = 2 Re(s) E. The paper prints -(k/alpha)[...]^2; the
+    factor 1/alpha is dimensionally wrong and off by alpha = 78.91 here."""
+    g = Gains(0.85, 0.0, 0.0)
+    sp = exact_spectrum(paper, g, omega_max=3000.0)
+    x, w = np.polynomial.legendre.leggauss(60)
+    r, w = 0.5 * paper.length * (x + 1), 0.5 * paper.length * w
+    for s in sp.oscillatory(3):
+        _, u = eigenfunction(paper, g, s)
+        y, y2 = u(r, 2), u(r, 4)
+        energy = 0.5 * np.sum(w * np.abs(s * y) ** 2) + 0.5 * paper.alpha * np.sum(
+            w * np.abs(y2) ** 2
+        )
+        boundary = np.abs(s * u(0.0, 3)) ** 2
+        assert 2 * s.real * energy == pytest.approx(-paper.servo_gain * g.k * boundary, rel=1e-9)
+        assert abs(2 * s.real * energy / (-paper.servo_gain * g.k / paper.alpha * boundary)) > 50
+
+
+def test_damping_refused(paper, paper_gains):
+    with pytest.raises(ValueError, match="damping_ratio"):
+        exact_spectrum(paper.replace(damping_ratio=0.01), paper_gains)
+    with pytest.raises(ValueError, match="omega_max"):
+        exact_spectrum(paper, paper_gains, omega_max=-1.0)
