@@ -15,11 +15,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from .modes import first_eigenvalue
 from .params import PAPER_LAMBDA1, ArmParams, Gains
 
-__all__ = ["paper_bounds", "BoundsReport", "BoundCheck"]
+__all__ = ["paper_bounds", "BoundsReport", "BoundCheck", "bounds_hold"]
 
 
 @dataclass(frozen=True)
@@ -85,4 +89,27 @@ def paper_bounds(params: ArmParams, gains: Gains) -> BoundsReport:
     lam = first_eigenvalue(params)
     return BoundsReport(
         _check(params, gains, lam), _check(params, gains, PAPER_LAMBDA1), lam / PAPER_LAMBDA1
+    )
+
+
+def bounds_hold(
+    params: ArmParams, k: Any, k1: Any, k2: Any, lambda1: float | None = None
+) -> NDArray[Any]:
+    """Vectorised (17)-(18): True where k > 0 and both conditions hold strictly.
+
+    Parameters
+    ----------
+    params : ArmParams
+    k, k1, k2 : array_like
+        Gains (broadcast together). [V m^2], [V/m], [V/(m s)]
+    lambda1 : float, optional
+        First eigenvalue; default computed. [rad^2 s^-2]
+    """
+    lam = first_eigenvalue(params) if lambda1 is None else lambda1
+    c, length, alpha = params.servo_gain, params.length, params.alpha
+    k, k1, k2 = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (k, k1, k2)))
+    with np.errstate(divide="ignore"):
+        k1_max = np.where(k > 0, alpha / (np.where(k > 0, k, 1.0) * length * c * c), np.inf)
+    return np.asarray(
+        (k > 0) & (k2 < lam / (2 * c)) & (4 * length / alpha * c * k2 * k < k1) & (k1 < k1_max)
     )

@@ -1,9 +1,90 @@
-"""Sub-commands of later pipeline stages (map, simulate, reproduce)."""
+"""Sub-commands of the later pipeline stages: map (and those registered by other modules)."""
 
 from __future__ import annotations
 
+import argparse
+from pathlib import Path
 from typing import Any
 
+import numpy as np
 
-def register(sub: Any, add_params: Any, params: Any) -> None:
-    return None
+
+def parse_axis(text: str, name: str, unit: str) -> np.ndarray:
+    """'start:stop:num' (linspace) or a comma list or one number."""
+    try:
+        if ":" in text:
+            a, b, n = text.split(":")
+            num = int(n)
+            if num < 1:
+                raise ValueError
+            return np.linspace(float(a), float(b), num)
+        return np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ValueError(
+            f"--{name} must be 'start:stop:num' or a comma list of numbers [{unit}], got {text!r}"
+        ) from None
+
+
+def _cmd_map(ns: argparse.Namespace, params_of: Any) -> int:
+    from .boundary import stability_boundary
+    from .maps import stability_map
+    from .plotting import plot_map_slice, save
+
+    params, _ = params_of(ns)
+    k = parse_axis(ns.k_axis, "k", "V m^2")
+    k1 = parse_axis(ns.k1_axis, "k1", "V m^-1")
+    k2 = parse_axis(ns.k2_axis, "k2", "V m^-1 s^-1")
+    t = None if ns.sampled is None else float(ns.sampled)
+    out = Path(ns.out)
+    out.mkdir(parents=True, exist_ok=True)
+    ds = stability_map(
+        params,
+        k=k,
+        k1=k1,
+        k2=k2,
+        sample_time=t,
+        n_modes=ns.n_modes,
+        delay=ns.delay,
+        store=ns.store,
+        progress=not ns.no_progress,
+        executor="serial" if ns.serial else None,
+    )
+    nc = out / "map.nc"
+    ds.to_netcdf(nc)
+    free = [d for d in ("k", "k1", "k2") if ds.sizes[d] > 1]
+    png = None
+    if len(free) >= 2:
+        x, y = free[0], free[1]
+        fixed = [d for d in ("k", "k1", "k2") if d not in (x, y)][0]
+        bd = None
+        if t is None and params.damping_ratio == 0 and ds.sizes[fixed] == 1:
+            bd = stability_boundary(
+                params, {fixed: float(ds[fixed].values[0])}, (x, y), omega_max=5e3, n_omega=4000
+            )
+        png = out / "map.png"
+        save(plot_map_slice(ds, x, y, var=ns.var, boundary=bd), png)
+    n_st = int(ds.stable.sum())
+    print(f"{n_st} of {ds.stable.size} points stable; wrote {nc}" + (f" and {png}" if png else ""))
+    return 0
+
+
+def register(sub: Any, add_params: Any, params_of: Any) -> None:
+    mp = sub.add_parser("map", help="stability map over (k, k1, k2), netCDF + PNG")
+    add_params(mp)
+    mp.add_argument("--k-axis", default="0:10:41", help="k axis 'start:stop:num' [V m^2]")
+    mp.add_argument("--k1-axis", default="0:400:41", help="k1 axis [V/m]")
+    mp.add_argument("--k2-axis", default="0.5", help="k2 axis [V/(m s)]")
+    mp.add_argument(
+        "--sampled",
+        default=None,
+        metavar="T",
+        help="sample time [s] for the digital loop (default: continuous)",
+    )
+    mp.add_argument("--delay", action="store_true", help="one-sample computation delay")
+    mp.add_argument("--n-modes", type=int, default=16)
+    mp.add_argument("--var", default="zeta_min", help="colour: zeta_min | rate | omega_least")
+    mp.add_argument("--store", default=None, help="zarr store for a resumable sweep")
+    mp.add_argument("--out", default="shearopt-map", help="output folder")
+    mp.add_argument("--serial", action="store_true", help="no worker processes")
+    mp.add_argument("--no-progress", action="store_true")
+    mp.set_defaults(func=lambda ns: _cmd_map(ns, params_of))

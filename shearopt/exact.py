@@ -131,6 +131,29 @@ class _Loop:
         return self.c * self.k * (s * s if self.rate else s)
 
 
+def _row_coeffs(loop: _Loop, s: ComplexArray, part: str) -> tuple[ComplexArray, ComplexArray]:
+    """(P, G) of the control row. F is linear in that row, so F = F0 + k Fk + k1 Fk1 + k2 Fk2
+    exactly, with the pieces obtained from the rows of ``part`` in '0', 'k', 'k1', 'k2'."""
+    zero = np.zeros_like(s)
+    if part == "all":
+        return loop.poly(s), loop.gain(s)
+    if part == "0":
+        return _Loop.poly(replace_gains(loop, 0.0, 0.0, 0.0), s), zero
+    if part == "k1":
+        return loop.c * s, zero
+    if part == "k2":
+        return loop.c * np.ones_like(s), zero
+    if part == "k":
+        return zero, _Loop.gain(replace_gains(loop, 1.0, 0.0, 0.0), s)
+    raise ValueError(f"unknown part {part!r}")
+
+
+def replace_gains(loop: _Loop, k: float, k1: float, k2: float) -> _Loop:
+    import dataclasses
+
+    return dataclasses.replace(loop, k=k, k1=k1, k2=k2)
+
+
 def _beta(s: ComplexArray, alpha: float) -> ComplexArray:
     """A root of beta^4 = -s^2/alpha with arg in (-pi/4, pi/4]... any root works for the
     entire Krylov form; the exponential form picks the root in the first quadrant."""
@@ -150,7 +173,7 @@ def _det3(m: ComplexArray) -> ComplexArray:
     )
 
 
-def _F_krylov(loop: _Loop, s: ComplexArray) -> ComplexArray:
+def _F_krylov(loop: _Loop, s: ComplexArray, part: str = "all") -> ComplexArray:
     a, length, mt = loop.alpha, loop.length, loop.tip_mass
     b = _beta(s, a)
     b4 = -(s**2) / a
@@ -168,14 +191,14 @@ def _F_krylov(loop: _Loop, s: ComplexArray) -> ComplexArray:
     m[..., 1, :] = np.stack(
         [-s2 * K2 - mt * s2 * K1, -s2 * K4 - mt * s2 * K3, a * K1 - mt * s2 * K4], -1
     )
-    m[..., 2, :] = _control_row_krylov(loop, s, b, b4)
+    m[..., 2, :] = _control_row_krylov(loop, s, b, b4, part)
     return _det3(m)
 
 
 def _control_row_krylov(
-    loop: _Loop, s: ComplexArray, b: ComplexArray, b4: ComplexArray
+    loop: _Loop, s: ComplexArray, b: ComplexArray, b4: ComplexArray, part: str = "all"
 ) -> ComplexArray:
-    P, G = loop.poly(s), loop.gain(s)
+    P, G = _row_coeffs(loop, s, part)
     zero = np.zeros_like(s)
     if loop.signal == "shear":
         sig = [zero, zero, np.ones_like(s)]
@@ -199,7 +222,9 @@ def _control_row_krylov(
     return np.stack([P + G * sig[0], G * sig[1], G * sig[2]], axis=-1)
 
 
-def _F_exponential(loop: _Loop, s: ComplexArray) -> tuple[ComplexArray, NDArray[Any]]:
+def _F_exponential(
+    loop: _Loop, s: ComplexArray, part: str = "all"
+) -> tuple[ComplexArray, NDArray[Any]]:
     """det(M_E) det(T): the 5 x 5 conditions in the basis e^{rho_j (r - r0_j)},
     rho in (beta, -beta, i beta, -i beta), r0 = l for the growing ones, times
     det T with T_mj = rho_j^{-(m-1)} e^{rho_j r0_j} / 4 (Krylov = T . exponential)."""
@@ -218,7 +243,7 @@ def _F_exponential(loop: _Loop, s: ComplexArray) -> tuple[ComplexArray, NDArray[
     m[..., 1, :4] = basis(0.0, 1)
     m[..., 2, :4] = basis(length, 2)
     m[..., 3, :4] = a * basis(length, 3) - mt * s2 * basis(length, 0)
-    P, G = loop.poly(s), loop.gain(s)
+    P, G = _row_coeffs(loop, s, part)
     if loop.signal == "shear":
         sig = basis(0.0, 3)
     elif loop.signal == "strain":
@@ -238,15 +263,16 @@ def _F_exponential(loop: _Loop, s: ComplexArray) -> tuple[ComplexArray, NDArray[
     return det_m * det_t, expo.real
 
 
-def _F_scaled(loop: _Loop, s: ComplexArray) -> tuple[ComplexArray, NDArray[Any]]:
-    """(G, m) with F(s) = G exp(m), m real, so that F never overflows."""
+def _F_scaled(loop: _Loop, s: ComplexArray, part: str = "all") -> tuple[ComplexArray, NDArray[Any]]:
+    """(G, m) with F(s) = G exp(m), m real, so that F never overflows. ``part`` selects
+    the gain piece (see :func:`_row_coeffs`); m does not depend on it."""
     big = np.abs(_beta(s, loop.alpha)) * loop.length > 4.0
     g = np.empty(s.shape, dtype=complex)
     m = np.zeros(s.shape)
     if np.any(~big):
-        g[~big] = _F_krylov(loop, s[~big])
+        g[~big] = _F_krylov(loop, s[~big], part)
     if np.any(big):
-        g[big], m[big] = _F_exponential(loop, s[big])
+        g[big], m[big] = _F_exponential(loop, s[big], part)
     return g, m
 
 

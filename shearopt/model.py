@@ -226,7 +226,6 @@ class ModalModel:
             ["z", "u", "gains"],
             ["A", "B", "C", "D"],
         )
-        # The gains enter affinely when there is no saturation: A = A0 + k Ak + k1 A1 + k2 A2.
         self._z, self._u, self._g = z, u, g
         self._zdot = zdot
 
@@ -272,22 +271,39 @@ class ModalModel:
         units = {"xd": "m", "xd_t": "m s^-1", "xd_tt": "m s^-2", **OUTPUT_UNITS}
         return LinearModel(a, b, c, d, self.state_names, self.input_names, self.output_names, units)
 
-    def affine_matrices(self) -> tuple[NDArray[Any], ...]:
-        """(A0, Ak, Ak1, Ak2) with A(gains) = A0 + k Ak + k1 Ak1 + k2 Ak2 (no saturation
-        active), from CasADi Jacobians at unit gains. Used by the batched maps."""
+    def gain_polynomial(self) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
+        """(A0, A1, A2) with A(g) = A0 + sum_i g_i A1[i] + sum_ij g_i g_j A2[i, j], g = (k, k1, k2).
+
+        Without saturation the closed-loop matrix is a polynomial of degree two in the
+        gains: affine for a lagged or torque drive, quadratic for the ideal servo (its
+        cart acceleration c dV/dt contains products such as k1 * k). The coefficients
+        are read off CasADi Jacobians at unit gain combinations (exact for a quadratic).
+        Used by the batched maps.
+        """
         if self.params.voltage_limit is not None:
             raise ValueError(
-                "affine_matrices needs voltage_limit=None (the saturation is not affine)"
+                "gain_polynomial needs voltage_limit=None (saturation is not polynomial)"
             )
         z = np.zeros(self.n_states)
         u = np.zeros(3)
-        a0 = np.array(self.jacobians(z, u, np.zeros(3))[0])
-        out = [a0]
+
+        def a_at(g: NDArray[Any]) -> NDArray[Any]:
+            return np.array(self.jacobians(z, u, g)[0], dtype=float)
+
+        eye = np.eye(3)
+        a0 = a_at(np.zeros(3))
+        one = [a_at(eye[i]) for i in range(3)]
+        two = [a_at(2 * eye[i]) for i in range(3)]
+        n = a0.shape[0]
+        a1 = np.zeros((3, n, n))
+        a2 = np.zeros((3, 3, n, n))
         for i in range(3):
-            e = np.zeros(3)
-            e[i] = 1.0
-            out.append(np.array(self.jacobians(z, u, e)[0]) - a0)
-        return tuple(out)
+            a2[i, i] = (two[i] - 2 * one[i] + a0) / 2
+            a1[i] = one[i] - a0 - a2[i, i]
+            for j in range(i + 1, 3):
+                cross = a_at(eye[i] + eye[j]) - one[i] - one[j] + a0
+                a2[i, j] = a2[j, i] = cross / 2
+        return a0, a1, a2
 
     def eigenvalues(self, gains: Gains | NDArray[Any] | list[float]) -> NDArray[Any]:
         """Closed-loop eigenvalues at the origin. [s^-1]"""

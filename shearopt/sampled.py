@@ -1,0 +1,281 @@
+"""The digital controller of the experiment: exact sampled-data closed loop.
+
+Timing (the experiment's): the controller samples x, its integral and the
+sensor at t_j, computes V_j, and the drive holds V_j on [t_j, t_j + T)
+(zero-order hold). With ``delay=True`` the voltage computed at t_j is
+applied one period later (a one-sample computation delay).
+
+The discrete state is xi = [x, I, v, q, dq] at t_j (before the update), with v
+the cart velocity. The PI integral is the controller's running sum
+I_{j+1} = I_j + T (x_j - xd_j) (forward rectangle, as a C loop computes it).
+
+* Lagged or torque drive: the plant (x, v, q, dq) with input V is discretized
+  exactly (matrix exponential of the augmented matrix).
+* Ideal velocity servo: x_t = c V_j on each period, so the cart velocity
+  jumps at t_j and the arm receives a velocity impulse
+  dq -> dq - gamma (c V_j - v_j); between samples the modes ring freely.
+  The root shear after such a jump is not square-summable over the modes:
+  sampled point-shear values then do not converge as N grows (the study
+  ``studies/sampled_critical_gain.py`` measures this). The gauge difference
+  and any drive lag regularise it.
+
+The closed loop is xi_{j+1} = (Ad + Bd K(gains) Cy) xi_j, affine in the gains:
+K = [-k1, -k2, -k] on the measurements y = [x, I, s]. No matrix exponential of
+the gains is needed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from .model import ModalModel
+from .params import ArmParams, Gains
+
+__all__ = ["SampledLoop", "sampled_loop", "scan_shear_gain", "GainScan"]
+
+
+@dataclass(frozen=True)
+class SampledLoop:
+    """Exact ZOH discretization of plant + digital law, affine in the gains.
+
+    Attributes
+    ----------
+    Ad : ndarray
+        Open-loop transition over one period (law off). [-]
+    Bd : ndarray
+        Effect of the held voltage (column). [state units per V]
+    Cy : ndarray
+        Measurement rows [x, I, s] (s: the chosen controller signal).
+    sample_time : float
+        T. [s]
+    state_names : tuple
+    delay : bool
+        One-sample computation delay (adds the state ``V_prev``).
+    """
+
+    Ad: NDArray[Any]
+    Bd: NDArray[Any]
+    Cy: NDArray[Any]
+    sample_time: float
+    state_names: tuple[str, ...]
+    delay: bool
+
+    def closed_loop(self, gains: Gains | NDArray[Any]) -> NDArray[Any]:
+        """A_cl(gains) = Ad + Bd K Cy (with the delay: augmented). [-]"""
+        g = np.asarray(gains.as_array() if isinstance(gains, Gains) else gains, dtype=float)
+        return self.affine()[0] + np.tensordot(g, self.affine()[1], axes=1)
+
+    def affine(self) -> tuple[NDArray[Any], NDArray[Any]]:
+        """(M0, Mg) with A_cl = M0 + sum_i g_i Mg[i], g = (k, k1, k2)."""
+        cached = getattr(self, "_affine_cache", None)
+        if cached is not None:
+            return cached  # type: ignore[no-any-return]
+        n = self.Ad.shape[0]
+        # K Cy for unit gains: k -> -s row, k1 -> -x row, k2 -> -I row
+        rows = [-self.Cy[2], -self.Cy[0], -self.Cy[1]]
+        if not self.delay:
+            m0 = self.Ad.copy()
+            mg = np.stack([np.outer(self.Bd, r) for r in rows])
+        else:
+            m0 = np.zeros((n + 1, n + 1))
+            m0[:n, :n] = self.Ad
+            m0[:n, n] = self.Bd
+            mg = np.zeros((3, n + 1, n + 1))
+            for i, r in enumerate(rows):
+                mg[i, n, :n] = r
+        out = (m0, mg)
+        object.__setattr__(self, "_affine_cache", out)
+        return out
+
+    def spectral_radius(self, gains: Gains) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(self.closed_loop(gains)))))
+
+
+def sampled_loop(
+    params: ArmParams,
+    sample_time: float | None = None,
+    n_modes: int = 16,
+    residual: bool = True,
+    delay: bool = False,
+    model: ModalModel | None = None,
+) -> SampledLoop:
+    """Build the exact sampled-data loop of the modal model.
+
+    Parameters
+    ----------
+    params : ArmParams
+        Arm and loop; voltage_limit is ignored (the loop is linear).
+    sample_time : float, optional
+        T > 0; default ``params.sample_time``. [s]
+    n_modes : int
+        Retained modes N. [-]
+    residual : bool
+        Include the residual mode. [-]
+    delay : bool
+        One-sample computation delay. [-]
+    model : ModalModel, optional
+        Reuse a built model with the same params (voltage_limit=None).
+    """
+    T = params.sample_time if sample_time is None else sample_time
+    if isinstance(T, bool) or not np.isfinite(T) or T <= 0:
+        raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
+    p = params.replace(voltage_limit=None)
+    m = model if model is not None else ModalModel(p, n_modes=n_modes, residual=residual)
+    lin = m.linearize(Gains(0.0, 0.0, 0.0))
+    A0, B = lin.A, lin.B
+    c = p.servo_gain
+    names = list(m.state_names)
+    mm = m.coef.omega.size
+    if p.ideal_servo:
+        # m layout: [x, I, q, dq]; discrete layout: [x, I, v, q, dq]
+        nq = 2 * mm
+        modal = A0[2:, 2:]  # free ring of (q, dq) at zero gains (acc = 0 when V is held)
+        # the cart acceleration enters (q,dq) as B[:, xd_tt] (acc = xd_tt at zero gains)
+        gam = -B[2 + mm :, 2]
+        phi = scipy.linalg.expm(modal * T)
+        n = 3 + nq
+        Ad = np.zeros((n, n))
+        Bd = np.zeros(n)
+        Ad[0, 0] = 1.0
+        Ad[1, 0], Ad[1, 1] = T, 1.0
+        kick = np.zeros(nq)
+        kick[mm:] = gam  # +gamma v (the jump removes the old velocity)
+        Ad[3:, 2] = phi @ kick
+        Ad[3:, 3:] = phi
+        Bd[0] = c * T
+        Bd[2] = c
+        Bd[3:] = phi @ (-c * kick)
+        state_names = ("x", "I", "v", *names[2:])
+    else:
+        # m layout: [x, I, v, q, dq]; plant without I, input V (= c B[:, xd_t] at zero gains)
+        keep = [i for i in range(len(names)) if names[i] != "I"]
+        Ap = A0[np.ix_(keep, keep)]
+        Bp = c * B[keep, 1]
+        npl = len(keep)
+        big = np.zeros((npl + 1, npl + 1))
+        big[:npl, :npl] = Ap * T
+        big[:npl, npl] = Bp * T
+        e = scipy.linalg.expm(big)
+        n = npl + 1
+        Ad = np.zeros((n, n))
+        Bd = np.zeros(n)
+        pos = [0] + list(range(2, n))  # where plant states go in [x, I, v, q, dq]
+        Ad[np.ix_(pos, pos)] = e[:npl, :npl]
+        Bd[pos] = e[:npl, npl]
+        Ad[1, 0], Ad[1, 1] = T, 1.0
+        state_names = tuple(names)
+    # measurements on the discrete layout
+    Cy = np.zeros((3, n))
+    Cy[0, 0] = 1.0
+    Cy[1, 1] = 1.0
+    cf = m.coef
+    sig = cf.strain if p.controller == "strain" else cf.sensor
+    if p.controller == "shear_rate":
+        Cy[2, 3 + mm :] = sig
+    else:
+        Cy[2, 3 : 3 + mm] = sig
+    if delay:
+        state_names = (*state_names, "V_prev")
+    return SampledLoop(Ad, Bd, Cy, float(T), state_names, bool(delay))
+
+
+@dataclass(frozen=True)
+class GainScan:
+    """Stability of the sampled loop along k at fixed PI gains.
+
+    Attributes
+    ----------
+    k : ndarray
+        Scanned shear gains. [V m^2]
+    spectral_radius : ndarray
+        rho(A_cl) at each k. [-]
+    intervals : list of (float, float)
+        Maximal stable intervals of k (edges refined by bisection). [V m^2]
+    """
+
+    k: NDArray[Any]
+    spectral_radius: NDArray[Any]
+    intervals: list[tuple[float, float]]
+
+    @property
+    def critical_gain(self) -> float | None:
+        """k*: the upper edge of the stable interval that contains the smallest scanned
+        k > 0, or None when the loop is unstable there. [V m^2]"""
+        if not self.intervals:
+            return None
+        lo, hi = self.intervals[0]
+        return hi if lo <= self.k[self.k > 0][0] else None
+
+    @property
+    def stable_at(self) -> NDArray[Any]:
+        return self.spectral_radius < 1.0
+
+
+def scan_shear_gain(
+    params: ArmParams,
+    k1: float = 79.2,
+    k2: float = 0.5,
+    sample_time: float | None = None,
+    n_modes: int = 16,
+    k_max: float = 10.0,
+    n_grid: int = 401,
+    residual: bool = True,
+    delay: bool = False,
+    loop: SampledLoop | None = None,
+) -> GainScan:
+    """Scan k in [0, k_max] for the sampled loop and refine the stability edges.
+
+    Parameters
+    ----------
+    params : ArmParams
+        Arm and loop.
+    k1, k2 : float
+        PI gains. [V/m], [V/(m s)]
+    sample_time : float, optional
+        T; default params.sample_time. [s]
+    n_modes : int
+        Retained modes N. [-]
+    k_max : float
+        Largest k scanned. [V m^2]
+    n_grid : int
+        Grid points (then 50 bisection steps per edge). [-]
+    """
+    if not (np.isfinite(k_max) and k_max > 0):
+        raise ValueError(f"k_max must be finite and > 0 [V m^2], got {k_max!r}")
+    lp = loop or sampled_loop(params, sample_time, n_modes, residual=residual, delay=delay)
+    m0, mg = lp.affine()
+    ks = np.linspace(0.0, k_max, int(n_grid))
+    mats = m0[None] + ks[:, None, None] * mg[0] + k1 * mg[1] + k2 * mg[2]
+    rho = np.abs(np.linalg.eigvals(mats)).max(axis=1)
+
+    def rho_at(k: float) -> float:
+        return float(np.abs(np.linalg.eigvals(m0 + k * mg[0] + k1 * mg[1] + k2 * mg[2])).max())
+
+    stable = rho < 1.0
+    edges = []
+    for i in np.flatnonzero(stable[1:] != stable[:-1]):
+        lo, hi = ks[i], ks[i + 1]
+        s_lo = stable[i]
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            if (rho_at(mid) < 1.0) == s_lo:
+                lo = mid
+            else:
+                hi = mid
+        edges.append(0.5 * (lo + hi))
+    intervals = []
+    start = ks[0] if stable[0] else None
+    for e in edges:
+        if start is None:
+            start = e
+        else:
+            intervals.append((float(start), float(e)))
+            start = None
+    if start is not None:
+        intervals.append((float(start), float(ks[-1])))
+    return GainScan(ks, rho, intervals)
