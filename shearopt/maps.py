@@ -110,9 +110,13 @@ def _eig_summary(ev: NDArray[Any], sample_time: float | None) -> tuple[NDArray[A
 def _compute_chunk(cfg: MapConfig, gains: NDArray[Any]) -> dict[str, NDArray[Any]]:
     """Evaluate one chunk: gains has shape (n_pts, 3)."""
     m0, mg, mq, _ = _affine(cfg)
-    mats = m0[None] + np.einsum("pi,ijk->pjk", gains, mg)
+    n = m0.shape[0]
+    # matmul (BLAS) rather than einsum: A = M0 + G M1 + (G x G) M2, flattened.
+    flat = gains @ mg.reshape(3, n * n)
     if np.any(mq):
-        mats += np.einsum("pi,pj,ijkl->pkl", gains, gains, mq, optimize=True)
+        pairs = (gains[:, :, None] * gains[:, None, :]).reshape(-1, 9)
+        flat += pairs @ mq.reshape(9, n * n)
+    mats = (flat + m0.reshape(1, n * n)).reshape(-1, n, n)
     ev = np.linalg.eigvals(mats)
     rate, stable, zmin, wl = _eig_summary(ev, cfg.sample_time)
     return {"rate": rate, "stable": stable, "zeta_min": zmin, "omega_least": wl}

@@ -96,6 +96,108 @@ class SampledLoop:
         return float(np.max(np.abs(np.linalg.eigvals(self.closed_loop(gains)))))
 
 
+@dataclass(frozen=True)
+class HeldPlant:
+    """The plant between samples with the voltage V held, and the jump at a sample.
+
+    State xi = [x, I, v, q, dq] (I is the controller's sum: constant between samples).
+    Between samples xi_dot = F xi + H V; at a sample where the new V takes effect,
+    xi -> J xi + Jv V (the ideal servo's velocity jump and the modal kick it gives;
+    identity and zero for a lagged or torque drive).
+
+    Attributes
+    ----------
+    F, H : ndarray
+        Continuous held-input dynamics. [1/s], [state units per V s]
+    J, Jv : ndarray
+        Jump at the sample instant. [-], [state units per V]
+    Cy : ndarray
+        Measurement rows [x, I, s] (s: the controller's signal). [SI]
+    Cout : dict of ndarray
+        Output rows: 'tip', 'deflection', 'shear' (sensor), 'root_strain'. [SI]
+    """
+
+    F: NDArray[Any]
+    H: NDArray[Any]
+    J: NDArray[Any]
+    Jv: NDArray[Any]
+    Cy: NDArray[Any]
+    Cout: dict[str, NDArray[Any]]
+    state_names: tuple[str, ...]
+    servo_gain: float
+    ideal: bool
+
+    def transition(self, tau: float) -> tuple[NDArray[Any], NDArray[Any]]:
+        """(A, B) over a full period tau that starts with the jump: xi(t+tau) = A xi + B V."""
+        e, g = self.free(tau)
+        return e @ self.J, e @ self.Jv + g
+
+    def free(self, tau: float) -> tuple[NDArray[Any], NDArray[Any]]:
+        """(e^{F tau}, int_0^tau e^{F s} ds H): evolution with V held, no jump."""
+        n = self.F.shape[0]
+        big = np.zeros((n + 1, n + 1))
+        big[:n, :n] = self.F * tau
+        big[:n, n] = self.H * tau
+        ex = scipy.linalg.expm(big)
+        return ex[:n, :n], ex[:n, n]
+
+
+def held_plant(
+    params: ArmParams, n_modes: int = 16, residual: bool = True, model: ModalModel | None = None
+) -> HeldPlant:
+    """Build the held-input plant of the modal model (see :class:`HeldPlant`)."""
+    p = params.replace(voltage_limit=None)
+    m = model if model is not None else ModalModel(p, n_modes=n_modes, residual=residual)
+    lin = m.linearize(Gains(0.0, 0.0, 0.0))
+    A0, B = lin.A, lin.B
+    c = p.servo_gain
+    names = list(m.state_names)
+    mm = m.coef.omega.size
+    cf = m.coef
+    if p.ideal_servo:
+        # model layout [x, I, q, dq] -> [x, I, v, q, dq]; v held; acc = 0 between samples
+        n = 3 + 2 * mm
+        F = np.zeros((n, n))
+        F[0, 2] = 1.0
+        F[3:, 3:] = A0[2:, 2:]  # free modal ring (zero gains, zero acceleration)
+        H = np.zeros(n)
+        gam = -B[2 + mm :, 2]  # the cart acceleration enters dq as -gamma (B[:, xd_tt])
+        J = np.eye(n)
+        J[2, 2] = 0.0
+        J[3 + mm :, 2] = gam  # dq - gamma (c V - v)
+        Jv = np.zeros(n)
+        Jv[2] = c
+        Jv[3 + mm :] = -gam * c
+        state_names = ("x", "I", "v", *names[2:])
+    else:
+        # model layout [x, I, v, q, dq]; V = xd_t / c at zero gains, so dF/dV = c B[:, xd_t]
+        n = len(names)
+        F = A0.copy()
+        F[1, :] = 0.0  # the integral is the controller's sum, updated at samples
+        H = c * B[:, 1]
+        H[1] = 0.0
+        J = np.eye(n)
+        Jv = np.zeros(n)
+        state_names = tuple(names)
+    Cy = np.zeros((3, n))
+    Cy[0, 0] = 1.0
+    Cy[1, 1] = 1.0
+    sig = cf.strain if p.controller == "strain" else cf.sensor
+    if p.controller == "shear_rate":
+        Cy[2, 3 + mm :] = sig
+    else:
+        Cy[2, 3 : 3 + mm] = sig
+    cout = {}
+    for name, row in (("deflection", cf.tip), ("shear", cf.sensor), ("root_strain", cf.strain)):
+        r = np.zeros(n)
+        r[3 : 3 + mm] = row
+        cout[name] = r
+    tip = cout["deflection"].copy()
+    tip[0] = 1.0
+    cout["tip"] = tip
+    return HeldPlant(F, H, J, Jv, Cy, cout, state_names, c, p.ideal_servo)
+
+
 def sampled_loop(
     params: ArmParams,
     sample_time: float | None = None,
@@ -124,64 +226,14 @@ def sampled_loop(
     T = params.sample_time if sample_time is None else sample_time
     if isinstance(T, bool) or not np.isfinite(T) or T <= 0:
         raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
-    p = params.replace(voltage_limit=None)
-    m = model if model is not None else ModalModel(p, n_modes=n_modes, residual=residual)
-    lin = m.linearize(Gains(0.0, 0.0, 0.0))
-    A0, B = lin.A, lin.B
-    c = p.servo_gain
-    names = list(m.state_names)
-    mm = m.coef.omega.size
-    if p.ideal_servo:
-        # m layout: [x, I, q, dq]; discrete layout: [x, I, v, q, dq]
-        nq = 2 * mm
-        modal = A0[2:, 2:]  # free ring of (q, dq) at zero gains (acc = 0 when V is held)
-        # the cart acceleration enters (q,dq) as B[:, xd_tt] (acc = xd_tt at zero gains)
-        gam = -B[2 + mm :, 2]
-        phi = scipy.linalg.expm(modal * T)
-        n = 3 + nq
-        Ad = np.zeros((n, n))
-        Bd = np.zeros(n)
-        Ad[0, 0] = 1.0
-        Ad[1, 0], Ad[1, 1] = T, 1.0
-        kick = np.zeros(nq)
-        kick[mm:] = gam  # +gamma v (the jump removes the old velocity)
-        Ad[3:, 2] = phi @ kick
-        Ad[3:, 3:] = phi
-        Bd[0] = c * T
-        Bd[2] = c
-        Bd[3:] = phi @ (-c * kick)
-        state_names = ("x", "I", "v", *names[2:])
-    else:
-        # m layout: [x, I, v, q, dq]; plant without I, input V (= c B[:, xd_t] at zero gains)
-        keep = [i for i in range(len(names)) if names[i] != "I"]
-        Ap = A0[np.ix_(keep, keep)]
-        Bp = c * B[keep, 1]
-        npl = len(keep)
-        big = np.zeros((npl + 1, npl + 1))
-        big[:npl, :npl] = Ap * T
-        big[:npl, npl] = Bp * T
-        e = scipy.linalg.expm(big)
-        n = npl + 1
-        Ad = np.zeros((n, n))
-        Bd = np.zeros(n)
-        pos = [0] + list(range(2, n))  # where plant states go in [x, I, v, q, dq]
-        Ad[np.ix_(pos, pos)] = e[:npl, :npl]
-        Bd[pos] = e[:npl, npl]
-        Ad[1, 0], Ad[1, 1] = T, 1.0
-        state_names = tuple(names)
-    # measurements on the discrete layout
-    Cy = np.zeros((3, n))
-    Cy[0, 0] = 1.0
-    Cy[1, 1] = 1.0
-    cf = m.coef
-    sig = cf.strain if p.controller == "strain" else cf.sensor
-    if p.controller == "shear_rate":
-        Cy[2, 3 + mm :] = sig
-    else:
-        Cy[2, 3 : 3 + mm] = sig
+    hp = held_plant(params, n_modes, residual, model)
+    Ad, Bd = hp.transition(float(T))
+    Ad = Ad.copy()
+    Ad[1, 0] += T  # the controller's running sum I <- I + T x (before the update of x)
+    state_names = hp.state_names
     if delay:
         state_names = (*state_names, "V_prev")
-    return SampledLoop(Ad, Bd, Cy, float(T), state_names, bool(delay))
+    return SampledLoop(Ad, Bd, hp.Cy, float(T), state_names, bool(delay))
 
 
 @dataclass(frozen=True)
