@@ -1,0 +1,99 @@
+"""Response metrics: step metrics with python-control's ``step_info`` definitions,
+residual vibration and tracking error."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["step_info", "residual_vibration", "tracking_error"]
+
+
+def step_info(
+    t: Any,
+    y: Any,
+    final: float | None = None,
+    settling_threshold: float = 0.02,
+    rise_limits: tuple[float, float] = (0.1, 0.9),
+) -> dict[str, float]:
+    """Step-response metrics of a sampled signal, defined as python-control's
+    ``step_info`` defines them (v0.10): RiseTime between the first samples at
+    rise_limits of the final value; SettlingTime at the first sample after the last
+    one outside the +-settling_threshold band relative to the final value;
+    Overshoot and Undershoot in percent; Peak |y| and PeakTime; SettlingMin/Max
+    after the rise. Times [s], values in the signal's unit.
+
+    Parameters
+    ----------
+    t : array
+        Times. [s]
+    y : array
+        Signal.
+    final : float, optional
+        Final value; default the last sample.
+    settling_threshold : float
+        Relative band. [-]
+    rise_limits : (float, float)
+        Fractions of the final value for the rise time. [-]
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.ndim != 1 or t.shape != y.shape or t.size < 2:
+        raise ValueError("step_info needs 1-D t [s] and y of equal length >= 2")
+    inf = float(y[-1] if final is None else final)
+    nan = float("nan")
+    out = dict.fromkeys(
+        (
+            "RiseTime",
+            "SettlingTime",
+            "SettlingMin",
+            "SettlingMax",
+            "Overshoot",
+            "Undershoot",
+            "Peak",
+            "PeakTime",
+            "SteadyStateValue",
+        ),
+        nan,
+    )
+    if not np.isfinite(inf) or inf == 0:
+        return out
+    sgn = np.sign(inf)
+    lo = np.nonzero(sgn * (y - rise_limits[0] * inf) >= 0)[0]
+    hi = np.nonzero(sgn * (y - rise_limits[1] * inf) >= 0)[0]
+    if lo.size and hi.size:
+        out["RiseTime"] = float(t[hi[0]] - t[lo[0]])
+        out["SettlingMin"] = float(min(y[hi[0] :].min(), inf))
+        out["SettlingMax"] = float(max(y[hi[0] :].max(), inf))
+    outside = np.nonzero(np.abs(y / inf - 1) >= settling_threshold)[0]
+    settled = 0 if outside.size == 0 else outside[-1] + 1
+    if settled < t.size:
+        out["SettlingTime"] = float(t[settled])
+    dy = abs((sgn * y).max()) - abs(inf)
+    out["Overshoot"] = float(abs(100.0 * dy / inf)) if dy > 0 else 0.0
+    y_us = y[(sgn * y).argmin()]
+    out["Undershoot"] = float(-100.0 * y_us / inf) if sgn * y_us < 0 else 0.0
+    ip = int(np.abs(y).argmax())
+    out["Peak"] = float(abs(y[ip]))
+    out["PeakTime"] = float(t[ip])
+    out["SteadyStateValue"] = inf
+    return out
+
+
+def residual_vibration(t: Any, deflection: Any, after: float) -> dict[str, float]:
+    """Max and RMS of |w(t, l)| for t >= after. [m]"""
+    t = np.asarray(t, dtype=float)
+    d = np.asarray(deflection, dtype=float)
+    m = t >= after
+    if not np.any(m):
+        raise ValueError(f"after={after!r} [s] lies beyond the response")
+    return {"max": float(np.abs(d[m]).max()), "rms": float(np.sqrt(np.mean(d[m] ** 2)))}
+
+
+def tracking_error(t: Any, y: Any, yd: Any, after: float = 0.0) -> dict[str, float]:
+    """RMS and max of y - yd for t >= after. [signal unit]"""
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(y, dtype=float) - np.asarray(yd, dtype=float)
+    m = t >= after
+    return {"rms": float(np.sqrt(np.mean(e[m] ** 2))), "max": float(np.abs(e[m]).max())}

@@ -1,0 +1,193 @@
+"""Reference trajectories x_d(t) for one axis, with their first two derivatives.
+
+Every reference is a callable ``ref(t) -> (xd [m], xd_t [m/s], xd_tt [m/s^2])`` on
+an array of times [s]. The tracking law (19) uses xd_t / c as feedforward; the
+ideal servo's cart acceleration also needs xd_tt.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "SetPoint",
+    "Circle",
+    "Astroid",
+    "FunctionReference",
+    "SampledReference",
+    "as_reference",
+]
+
+Triple = tuple[NDArray[Any], NDArray[Any], NDArray[Any]]
+
+
+@dataclass(frozen=True)
+class SetPoint:
+    """A constant desired position from t = 0 on (the set-point experiment: 0.1 m).
+
+    Parameters
+    ----------
+    value : float
+        Desired position x_d. [m]
+    """
+
+    value: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.value):
+            raise ValueError(f"SetPoint value must be finite [m], got {self.value!r}")
+
+    def __call__(self, t: Any) -> Triple:
+        t = np.asarray(t, dtype=float)
+        z = np.zeros_like(t)
+        return z + self.value, z, z
+
+
+@dataclass(frozen=True)
+class Circle:
+    """The paper's circle: x_d = r cos(2 pi t / P), y_d = r sin(2 pi t / P), with
+    r = 70 mm and P = 1.5 s (4 turns in 6 s). ``axis`` picks the component.
+
+    Parameters
+    ----------
+    radius : float
+        Circle radius r. [m]
+    period : float
+        Time per turn P. [s]
+    axis : {'x', 'y'}
+        Which coordinate this reference is.
+    """
+
+    radius: float = 0.070
+    period: float = 1.5
+    axis: str = "x"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise ValueError("Circle radius must be finite and > 0 [m]")
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ValueError("Circle period must be finite and > 0 [s]")
+        if self.axis not in ("x", "y"):
+            raise ValueError("Circle axis must be 'x' or 'y'")
+
+    def __call__(self, t: Any) -> Triple:
+        t = np.asarray(t, dtype=float)
+        w = 2 * np.pi / self.period
+        r = self.radius
+        if self.axis == "x":
+            return r * np.cos(w * t), -r * w * np.sin(w * t), -r * w * w * np.cos(w * t)
+        return r * np.sin(w * t), r * w * np.cos(w * t), -r * w * w * np.sin(w * t)
+
+
+@dataclass(frozen=True)
+class Astroid:
+    """A trigonometric path with corners, for Fig. 10 (the paper gives no formula).
+
+    x_d = r cos^3(2 pi t / P), y_d = r sin^3(2 pi t / P): an astroid, whose four
+    cusps make the cart stop and reverse with a sharp change of acceleration, as at
+    the corners where the paper sees the arm ring. Default r = 70 mm (the circle's
+    radius) and P = 3 s (two loops in 6 s).
+
+    Parameters
+    ----------
+    radius : float
+        Half-width r. [m]
+    period : float
+        Time per loop P. [s]
+    axis : {'x', 'y'}
+    """
+
+    radius: float = 0.070
+    period: float = 3.0
+    axis: str = "x"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise ValueError("Astroid radius must be finite and > 0 [m]")
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ValueError("Astroid period must be finite and > 0 [s]")
+        if self.axis not in ("x", "y"):
+            raise ValueError("Astroid axis must be 'x' or 'y'")
+
+    def __call__(self, t: Any) -> Triple:
+        t = np.asarray(t, dtype=float)
+        w = 2 * np.pi / self.period
+        r = self.radius
+        th = w * t
+        if self.axis == "x":
+            c, s = np.cos(th), np.sin(th)
+            return r * c**3, -3 * r * w * c**2 * s, r * w * w * (6 * c * s * s - 3 * c**3)
+        c, s = np.cos(th), np.sin(th)
+        return r * s**3, 3 * r * w * s**2 * c, r * w * w * (6 * s * c * c - 3 * s**3)
+
+
+@dataclass(frozen=True)
+class FunctionReference:
+    """Any callable x_d(t) [m]; derivatives given, or by central differences (h = 1e-5 s)."""
+
+    fun: Callable[[NDArray[Any]], Any]
+    dfun: Callable[[NDArray[Any]], Any] | None = None
+    ddfun: Callable[[NDArray[Any]], Any] | None = None
+
+    def __call__(self, t: Any) -> Triple:
+        t = np.asarray(t, dtype=float)
+        h = 1e-5
+        x = np.asarray(self.fun(t), dtype=float) + 0 * t
+        if self.dfun is not None:
+            v = np.asarray(self.dfun(t), dtype=float) + 0 * t
+        else:
+            v = (np.asarray(self.fun(t + h)) - np.asarray(self.fun(t - h))) / (2 * h)
+        if self.ddfun is not None:
+            a = np.asarray(self.ddfun(t), dtype=float) + 0 * t
+        else:
+            a = (np.asarray(self.fun(t + h)) - 2 * x + np.asarray(self.fun(t - h))) / (h * h)
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v)) and np.all(np.isfinite(a))):
+            raise ValueError("reference function returned non-finite values [m]")
+        return x, v, a
+
+
+@dataclass(frozen=True)
+class SampledReference:
+    """A reference given as samples (t_i [s], x_i [m]), interpolated by a cubic spline
+    (derivatives from the spline); held at the last value after t_i[-1]."""
+
+    t: NDArray[Any]
+    x: NDArray[Any]
+    _spline: Any = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        from scipy.interpolate import CubicSpline
+
+        t = np.asarray(self.t, dtype=float)
+        x = np.asarray(self.x, dtype=float)
+        if t.ndim != 1 or t.shape != x.shape or t.size < 2:
+            raise ValueError("SampledReference needs 1-D t [s] and x [m] of equal length >= 2")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.diff(t) > 0)):
+            raise ValueError("SampledReference t [s] must be finite and increasing, x [m] finite")
+        object.__setattr__(self, "_spline", CubicSpline(t, x))
+
+    def __call__(self, tt: Any) -> Triple:
+        tt = np.asarray(tt, dtype=float)
+        tc = np.clip(tt, self.t[0], self.t[-1])
+        sp = self._spline
+        inside = (tt >= self.t[0]) & (tt <= self.t[-1])
+        return sp(tc), np.where(inside, sp(tc, 1), 0.0), np.where(inside, sp(tc, 2), 0.0)
+
+
+def as_reference(ref: Any) -> Any:
+    """Accept a reference object, a number (set point [m]) or a callable x_d(t)."""
+    if isinstance(ref, (SetPoint, Circle, Astroid, FunctionReference, SampledReference)):
+        return ref
+    if isinstance(ref, (int, float)) and not isinstance(ref, bool):
+        return SetPoint(float(ref))
+    if callable(ref):
+        return FunctionReference(ref)
+    raise ValueError(
+        f"unknown reference {ref!r}: use SetPoint, Circle, Astroid, SampledReference, a number [m] or a callable"
+    )

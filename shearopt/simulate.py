@@ -1,0 +1,389 @@
+"""Time responses of the closed loop: continuous (exact for the linear model) or
+sampled by the experiment's digital controller.
+
+Continuous, no saturation: the LTI solution on a time grid with first-order-hold
+inputs (exact for piecewise-linear references, so exact for a set point), via the
+matrix exponential. With ``voltage_limit`` set: the nonlinear CasADi model
+integrated by CVODES. Sampled: the held-input plant of :mod:`shearopt.sampled`
+(measure at t_j, hold V on [t_j, t_j + T), optional one-sample delay, optional
+seeded sensor noise), evaluated between samples for plotting.
+
+The arm starts at rest with the cart at x = 0. With the ideal servo, switching the
+law on at t = 0 sets the cart velocity to c V(0+) at once; the arm receives the
+matching velocity impulse (dq -> dq - gamma c V(0+)).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from .metrics import residual_vibration, step_info, tracking_error
+from .model import ModalModel
+from .params import ArmParams, Gains
+from .references import SetPoint, as_reference
+from .sampled import held_plant
+
+__all__ = ["simulate", "simulate_xy", "Response", "ResponseXY"]
+
+SIGNALS = ("x", "tip", "deflection", "shear", "voltage", "cart_velocity")
+
+
+@dataclass(frozen=True)
+class Response:
+    """One axis' response. Arrays on the time grid ``t`` [s]:
+    ``x`` cart [m], ``tip`` absolute tip x + w(t, l) [m], ``deflection`` w(t, l) [m],
+    ``shear`` the sensor signal [m^-2], ``voltage`` the applied V [V],
+    ``cart_velocity`` [m/s], ``xd`` the reference [m]."""
+
+    t: NDArray[Any]
+    x: NDArray[Any]
+    tip: NDArray[Any]
+    deflection: NDArray[Any]
+    shear: NDArray[Any]
+    voltage: NDArray[Any]
+    cart_velocity: NDArray[Any]
+    xd: NDArray[Any]
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def metrics(self, after: float | None = None) -> dict[str, Any]:
+        """Step metrics of cart and tip (python-control definitions, 2 % band), residual
+        tip vibration after ``after`` [s] (default: half the run), tracking error of
+        cart and tip, peak |V| [V]."""
+        after = float(self.t[-1]) / 2 if after is None else after
+        out: dict[str, Any] = {
+            "peak_voltage": float(np.abs(self.voltage).max()),
+            "residual_vibration": residual_vibration(self.t, self.deflection, after),
+            "tracking_cart": tracking_error(self.t, self.x, self.xd, after=0.0),
+            "tracking_tip": tracking_error(self.t, self.tip, self.xd, after=0.0),
+        }
+        if np.ptp(self.xd) == 0 and self.xd[-1] != 0:
+            out["cart"] = step_info(self.t, self.x, final=float(self.xd[-1]))
+            out["tip"] = step_info(self.t, self.tip, final=float(self.xd[-1]))
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {name: getattr(self, name).tolist() for name in ("t", *SIGNALS, "xd")}
+        d["info"] = self.info
+        return d
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict())
+
+    def plot(self, signal: str = "tip", ax: Any = None, **kw: Any) -> Any:
+        from .plotting import plot_responses
+
+        return plot_responses([{"t": self.t, "y": getattr(self, signal), **kw}], signal, "", ax=ax)
+
+
+@dataclass(frozen=True)
+class ResponseXY:
+    """Both axes and the end-effector trace (tip_x, tip_y) [m]."""
+
+    x: Response
+    y: Response
+
+    @property
+    def trace(self) -> tuple[NDArray[Any], NDArray[Any]]:
+        return self.x.tip, self.y.tip
+
+    def tracking(self, after: float = 0.0) -> dict[str, float]:
+        """End-effector distance from the reference point, RMS and max. [m]"""
+        m = self.x.t >= after
+        d = np.hypot(self.x.tip - self.x.xd, self.y.tip - self.y.xd)[m]
+        return {"rms": float(np.sqrt(np.mean(d**2))), "max": float(d.max())}
+
+
+def _check(t_final: float, sample_time: float | None, dt: float | None) -> None:
+    if isinstance(t_final, bool) or not np.isfinite(t_final) or t_final <= 0:
+        raise ValueError(f"t_final must be finite and > 0 [s], got {t_final!r}")
+    if sample_time is not None and (not np.isfinite(sample_time) or sample_time <= 0):
+        raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
+    if dt is not None and (not np.isfinite(dt) or dt <= 0):
+        raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
+
+
+def simulate(
+    params: ArmParams,
+    gains: Gains,
+    reference: Any = None,
+    t_final: float = 3.0,
+    sample_time: float | None = None,
+    n_modes: int = 16,
+    noise: float | None = None,
+    seed: int | None = None,
+    delay: bool = False,
+    dt: float | None = None,
+    residual: bool = True,
+    model: ModalModel | None = None,
+) -> Response:
+    """Simulate one axis of the closed loop from rest.
+
+    Parameters
+    ----------
+    params : ArmParams
+        Arm, drive, sensor, controller, saturation.
+    gains : Gains
+        k [V m^2], k1 [V/m], k2 [V/(m s)].
+    reference : SetPoint, Circle, Astroid, SampledReference, number or callable
+        x_d(t); default SetPoint(0.1). [m]
+    t_final : float
+        End time. [s]
+    sample_time : float, optional
+        None: continuous law. A value: the digital controller at that period. [s]
+    n_modes : int
+        Retained modes N. [-]
+    noise : float, optional
+        Standard deviation of white noise added to the sampled sensor signal
+        (sampled runs only). [m^-2]
+    seed : int, optional
+        Seed of the noise generator.
+    delay : bool
+        One-sample computation delay (sampled runs). [-]
+    dt : float, optional
+        Output grid step; default 1e-3 s continuous, T/8 sampled. [s]
+    residual : bool
+        Residual mode in the modal model. [-]
+    model : ModalModel, optional
+        A prebuilt model for these params (saves the set-up).
+    """
+    _check(t_final, sample_time, dt)
+    if noise is not None and (not np.isfinite(noise) or noise < 0):
+        raise ValueError(f"noise must be finite and >= 0 [m^-2], got {noise!r}")
+    if noise and sample_time is None:
+        raise ValueError("noise is added to the sampled sensor signal: give a sample_time [s]")
+    if delay and sample_time is None:
+        raise ValueError("delay needs a sample_time [s]")
+    ref = as_reference(SetPoint(0.1) if reference is None else reference)
+    if not isinstance(gains, Gains):
+        raise ValueError("gains must be a Gains (k [V m^2], k1 [V/m], k2 [V/(m s)])")
+    if sample_time is None:
+        return _continuous(params, gains, ref, t_final, n_modes, dt or 1e-3, residual, model)
+    return _sampled(
+        params,
+        gains,
+        ref,
+        t_final,
+        float(sample_time),
+        n_modes,
+        noise,
+        seed,
+        delay,
+        dt,
+        residual,
+        model,
+    )
+
+
+def simulate_xy(
+    params: ArmParams, gains: Gains, ref_x: Any, ref_y: Any, t_final: float = 6.0, **kw: Any
+) -> ResponseXY:
+    """The same law on both axes, independently (as in the experiment)."""
+    model = kw.pop("model", None)
+    if model is None and kw.get("sample_time") is None:
+        model = ModalModel(params, kw.get("n_modes", 16), residual=kw.get("residual", True))
+    rx = simulate(params, gains, ref_x, t_final, model=model, **kw)
+    if kw.get("seed") is not None:
+        kw = {**kw, "seed": int(kw["seed"]) + 1}
+    ry = simulate(params, gains, ref_y, t_final, model=model, **kw)
+    return ResponseXY(rx, ry)
+
+
+def _foh(A: NDArray[Any], B: NDArray[Any], h: float) -> tuple[NDArray[Any], ...]:
+    """Exact first-order-hold step: z+ = Phi z + G0 u_i + G1 (u_{i+1} - u_i)."""
+    n, m = B.shape
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n] = A * h
+    big[:n, n : n + m] = B * h
+    big[n : n + m, n + m :] = np.eye(m)
+    e = scipy.linalg.expm(big)
+    return e[:n, :n], e[:n, n : n + m], e[:n, n + m :]
+
+
+def _initial_kick(
+    params: ArmParams, model: ModalModel, gains: Gains, u0: NDArray[Any]
+) -> NDArray[Any]:
+    """State at t = 0+: the ideal servo's velocity step c V(0+) and the arm's impulse."""
+    z = np.zeros(model.n_states)
+    if not params.ideal_servo:
+        return z
+    c = params.servo_gain
+    v = u0[1] / c + gains.k1 * u0[0]
+    if params.voltage_limit is not None:
+        v = float(np.clip(v, -params.voltage_limit, params.voltage_limit))
+    mm = model.coef.omega.size
+    z[2 + mm :] = -model.coef.gamma * c * v
+    return z
+
+
+def _continuous(
+    params: ArmParams,
+    gains: Gains,
+    ref: Any,
+    t_final: float,
+    n_modes: int,
+    dt: float,
+    residual: bool,
+    model: ModalModel | None,
+) -> Response:
+    m = model or ModalModel(params, n_modes, residual=residual)
+    nt = int(round(t_final / dt)) + 1
+    t = np.linspace(0.0, t_final, nt)
+    xd, xd_t, xd_tt = ref(t)
+    u = np.stack([xd, xd_t, xd_tt], axis=1)
+    z0 = _initial_kick(params, m, gains, u[0])
+    names = m.output_names
+    if params.voltage_limit is None:
+        lin = m.linearize(gains)
+        phi, g0, g1 = _foh(lin.A, lin.B, t[1] - t[0])
+        z = np.empty((nt, m.n_states))
+        z[0] = z0
+        du = np.diff(u, axis=0)
+        drive = u[:-1] @ g0.T + du @ g1.T
+        zi = z0
+        for i in range(nt - 1):
+            zi = phi @ zi + drive[i]
+            z[i + 1] = zi
+        y = z @ lin.C.T + u @ lin.D.T
+        solver = "lti-foh"
+    else:
+        import casadi as ca
+
+        zs = ca.SX.sym("z", m.n_states)
+        us = ca.SX.sym("u", 3)
+        gs = ca.SX.sym("g", 3)
+        h = t[1] - t[0]
+        integ = ca.integrator(
+            "step",
+            "cvodes",
+            {"x": zs, "p": ca.vertcat(us, gs), "ode": m.ode(zs, us, gs)},
+            0.0,
+            h,
+            {"abstol": 1e-12, "reltol": 1e-10},
+        )
+        gv = np.array(gains.as_array())
+        z = np.empty((nt, m.n_states))
+        z[0] = z0
+        umid = 0.5 * (u[:-1] + u[1:])
+        for i in range(nt - 1):
+            z[i + 1] = np.array(integ(x0=z[i], p=np.concatenate([umid[i], gv]))["xf"]).ravel()
+        y = np.array(m.out.map(nt)(z.T, u.T, np.tile(gv[:, None], (1, nt)))).T
+        solver = "casadi-cvodes"
+    col = {n: y[:, i] for i, n in enumerate(names)}
+    info = {
+        "mode": "continuous",
+        "solver": solver,
+        "n_modes": m.n_modes,
+        "dt": float(t[1] - t[0]),
+        "params": params.to_dict(),
+        "gains": gains.as_array(),
+        "reference": repr(ref),
+    }
+    return Response(
+        t,
+        col["x"],
+        col["tip"],
+        col["deflection"],
+        col["shear"],
+        col["voltage"],
+        col["cart_velocity"],
+        xd,
+        info,
+    )
+
+
+def _sampled(
+    params: ArmParams,
+    gains: Gains,
+    ref: Any,
+    t_final: float,
+    T: float,
+    n_modes: int,
+    noise: float | None,
+    seed: int | None,
+    delay: bool,
+    dt: float | None,
+    residual: bool,
+    model: ModalModel | None,
+) -> Response:
+    hp = held_plant(params, n_modes, residual, model)
+    n_sub = max(1, int(round(T / (dt or T / 8))))
+    delta = T / n_sub
+    n_samp = int(np.floor(t_final / T + 1e-9))
+    tj = np.arange(n_samp + 1) * T
+    xd, xd_t, _ = ref(tj)
+    c = params.servo_gain
+    k, k1, k2 = gains.k, gains.k1, gains.k2
+    lim = params.voltage_limit
+    rng = np.random.default_rng(seed)
+    noise_v = rng.normal(0.0, noise, n_samp + 1) if noise else np.zeros(n_samp + 1)
+    # evolution over sub-steps i delta, i = 1..n_sub, with V held and no jump
+    e_d, g_d = hp.free(delta)
+    nx = hp.F.shape[0]
+    E = np.empty((n_sub, nx, nx))
+    G = np.empty((n_sub, nx))
+    ei, gi = np.eye(nx), np.zeros(nx)
+    for i in range(n_sub):
+        ei, gi = e_d @ ei, e_d @ gi + g_d
+        E[i], G[i] = ei, gi
+    e_T, g_T = E[-1], G[-1]
+    xi = np.zeros(nx)
+    v_prev = 0.0
+    post = np.empty((n_samp, nx))  # state just after each jump
+    volts = np.empty(n_samp)
+    cy = hp.Cy
+    for j in range(n_samp):
+        meas = cy @ xi
+        sig = meas[2] + noise_v[j]
+        v_new = xd_t[j] / c - k1 * (meas[0] - xd[j]) - k2 * meas[1] - k * sig
+        if lim is not None:
+            v_new = min(max(v_new, -lim), lim)
+        v_app = v_prev if delay else v_new
+        v_prev = v_new
+        xi = hp.J @ xi + hp.Jv * v_app
+        xi[1] += T * (meas[0] - xd[j])
+        post[j] = xi
+        volts[j] = v_app
+        xi = e_T @ xi + g_T * v_app
+        if not np.all(np.abs(xi) < 1e100):
+            raise RuntimeError(
+                f"the sampled loop diverged by t = {tj[j + 1]:.4g} s: it is unstable at "
+                f"T = {T:g} s with these gains (see shearopt.sampled.sampled_loop)"
+            )
+    # intra-sample outputs: xi(t_j + i delta) = E_i post_j + G_i V_j
+    traj = np.einsum("iab,jb->jia", E, post) + volts[:, None, None] * G[None, :, :]
+    traj = traj.reshape(-1, nx)
+    t = (tj[:-1, None] + delta * np.arange(1, n_sub + 1)[None, :]).ravel()
+    t = np.concatenate([[0.0], t])
+    traj = np.vstack([np.zeros(nx), traj])
+    v_out = np.concatenate([[volts[0] if n_samp else 0.0], np.repeat(volts, n_sub)])
+    # the value held on (t_j, t_j + T] is V_j; at t = t_j + T the next one starts
+    xd_full = ref(t)[0]
+    co = hp.Cout
+    info = {
+        "mode": "sampled",
+        "sample_time": T,
+        "delay": bool(delay),
+        "noise": noise,
+        "seed": seed,
+        "n_modes": n_modes,
+        "params": params.to_dict(),
+        "gains": gains.as_array(),
+        "reference": repr(ref),
+    }
+    return Response(
+        t,
+        traj[:, 0],
+        traj @ co["tip"],
+        traj @ co["deflection"],
+        traj @ co["shear"],
+        v_out,
+        traj[:, 2],
+        xd_full,
+        info,
+    )
