@@ -68,7 +68,22 @@ def _cmd_map(ns: argparse.Namespace, params_of: Any) -> int:
     return 0
 
 
+def _cmd_reproduce(ns: argparse.Namespace) -> int:
+    from .report import reproduce
+
+    out = reproduce(ns.out, quick=ns.quick, progress=not ns.no_progress)
+    print(f"wrote {out / 'report.md'} and {out / 'index.html'}")
+    return 0
+
+
 def register(sub: Any, add_params: Any, params_of: Any) -> None:
+    rp = sub.add_parser(
+        "reproduce", help="the paper's figures and key studies -> report.md, index.html"
+    )
+    rp.add_argument("--out", default="shearopt-report", help="output folder")
+    rp.add_argument("--quick", action="store_true", help="small settings (under a minute)")
+    rp.add_argument("--no-progress", action="store_true")
+    rp.set_defaults(func=_cmd_reproduce)
     mp = sub.add_parser("map", help="stability map over (k, k1, k2), netCDF + PNG")
     add_params(mp)
     mp.add_argument("--k-axis", default="0:10:41", help="k axis 'start:stop:num' [V m^2]")

@@ -36,7 +36,15 @@ from numpy.typing import NDArray
 from .model import ModalModel
 from .params import ArmParams, Gains
 
-__all__ = ["SampledLoop", "sampled_loop", "scan_shear_gain", "GainScan"]
+__all__ = [
+    "SampledLoop",
+    "sampled_loop",
+    "scan_shear_gain",
+    "GainScan",
+    "HeldPlant",
+    "held_plant",
+    "critical_damping",
+]
 
 
 @dataclass(frozen=True)
@@ -331,3 +339,33 @@ def scan_shear_gain(
     if start is not None:
         intervals.append((float(start), float(ks[-1])))
     return GainScan(ks, rho, intervals)
+
+
+def critical_damping(
+    params: ArmParams,
+    gains: Gains,
+    sample_time: float | None = None,
+    n_modes: int = 16,
+    zeta_max: float = 0.2,
+    tol: float = 1e-6,
+) -> float | None:
+    """Smallest modal damping ratio for which the sampled loop is stable (bisection;
+    assumes stability is monotone in the damping, which the scans support). None if
+    it is unstable even at ``zeta_max``. [-]"""
+
+    def stable(z: float) -> bool:
+        lp = sampled_loop(params.replace(damping_ratio=z), sample_time, n_modes)
+        return lp.spectral_radius(gains) < 1.0
+
+    if not stable(zeta_max):
+        return None
+    lo, hi = 0.0, zeta_max
+    if stable(lo):
+        return 0.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if stable(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi

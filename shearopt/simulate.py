@@ -50,6 +50,8 @@ class Response:
     cart_velocity: NDArray[Any]
     xd: NDArray[Any]
     info: dict[str, Any] = field(default_factory=dict)
+    samples: dict[str, NDArray[Any]] | None = None
+    """Sampled runs: what the controller saw and did at t_j: 't', 'shear' (with noise), 'voltage'."""
 
     def metrics(self, after: float | None = None) -> dict[str, Any]:
         """Step metrics of cart and tip (python-control definitions, 2 % band), residual
@@ -336,10 +338,12 @@ def _sampled(
     v_prev = 0.0
     post = np.empty((n_samp, nx))  # state just after each jump
     volts = np.empty(n_samp)
+    seen = np.empty(n_samp)
     cy = hp.Cy
     for j in range(n_samp):
         meas = cy @ xi
         sig = meas[2] + noise_v[j]
+        seen[j] = sig
         v_new = xd_t[j] / c - k1 * (meas[0] - xd[j]) - k2 * meas[1] - k * sig
         if lim is not None:
             v_new = min(max(v_new, -lim), lim)
@@ -386,4 +390,5 @@ def _sampled(
         traj[:, 2],
         xd_full,
         info,
+        {"t": tj[:-1], "shear": seen, "voltage": volts},
     )

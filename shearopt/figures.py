@@ -1,0 +1,202 @@
+"""The paper's Figures 6-10 in simulation (numbers from :mod:`shearopt.experiments`,
+drawing from :mod:`shearopt.plotting`). Each function writes one PNG and returns the
+key numbers that the figure shows."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .experiments import EXPERIMENT, IDEAL, astroid_runs, circle_runs, set_point_runs
+
+__all__ = ["fig6", "fig7", "fig8", "fig9", "fig10", "FIGURES"]
+
+
+_UNBOUNDED_NOTE = (
+    "PI only (k = 0) is not drawn: after the ideal servo's\n"
+    "impulsive start every mode rings undamped, and the exact\n"
+    "root shear w'''(t, 0) is not bounded uniformly in N\n"
+    "(max after 1.5 s: 12, 24, 48 1/m^2 for N = 8, 16, 32),\n"
+    "while the tip deflection converges."
+)
+
+
+def _set_point(cache: dict[str, Any]) -> dict[str, Any]:
+    if "set_point" not in cache:
+        cache["set_point"] = {cfg.name: set_point_runs(cfg) for cfg in (EXPERIMENT, IDEAL)}
+    return cache["set_point"]  # type: ignore[no-any-return]
+
+
+def _two_panel_time(
+    out: Path, name: str, signal: str, ylabel: str, scale: float, title: str, cache: dict[str, Any]
+) -> dict[str, Any]:
+    from .plotting import _plt, save
+
+    plt = _plt()
+    runs = _set_point(cache)
+    fig, axes = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True)
+    nums: dict[str, Any] = {}
+    for ax, cfg in zip(axes, (EXPERIMENT, IDEAL)):
+        r = runs[cfg.name]
+        for key, style, lw, label in (
+            ("shear", "-", 1.2, "PI + shear, k = 0.85"),
+            ("pi", "--", 1.0, "PI only, k = 0"),
+        ):
+            resp = r[key]
+            if signal == "shear" and resp.samples is not None:
+                # what the controller read at the sampling instants
+                ax.plot(
+                    resp.samples["t"],
+                    resp.samples["shear"],
+                    style,
+                    lw=lw,
+                    label=label + " (samples at 8 ms)",
+                )
+            elif signal == "shear" and cfg is IDEAL and key == "pi":
+                ax.text(
+                    0.35,
+                    0.8,
+                    _UNBOUNDED_NOTE,
+                    transform=ax.transAxes,
+                    fontsize=7,
+                    va="top",
+                    bbox={"fc": "white", "ec": "0.7"},
+                )
+            else:
+                ax.plot(resp.t, scale * getattr(resp, signal), style, lw=lw, label=label)
+        ax.set_ylabel(ylabel)
+        ax.set_title(
+            f"({'a' if cfg is EXPERIMENT else 'b'}) {cfg.name} model: {cfg.description}", fontsize=8
+        )
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        for k, resp in r.items():
+            m = resp.metrics(after=1.5)
+            nums[f"{cfg.name}/{k}"] = {
+                "peak_abs": float(np.abs(getattr(resp, signal)).max()),
+                "residual_tip_vibration_max_m": m["residual_vibration"]["max"],
+                "cart_settling_s": m["cart"]["SettlingTime"],
+                "cart_overshoot_pct": m["cart"]["Overshoot"],
+                "tip_settling_s": m["tip"]["SettlingTime"],
+                "peak_voltage_V": m["peak_voltage"],
+            }
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    save(fig, out / f"{name}.png")
+    return nums
+
+
+def fig6(out: Path, cache: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Shear sensor output, set point (100, 100) mm; the X and Y axes are identical in
+    the model, so (b) shows the idealised model instead of a second copy."""
+    return _two_panel_time(
+        Path(out),
+        "fig6",
+        "shear",
+        "sensor signal [1/m^2]",
+        1.0,
+        "Fig. 6: shear force sensor output (X axis; Y identical in the model)",
+        {} if cache is None else cache,
+    )
+
+
+def fig7(out: Path, cache: dict[str, Any] | None = None) -> dict[str, Any]:
+    return _two_panel_time(
+        Path(out),
+        "fig7",
+        "x",
+        "moving distance x [mm]",
+        1e3,
+        "Fig. 7: moving distance of the moving body (X axis)",
+        {} if cache is None else cache,
+    )
+
+
+def fig8(out: Path, cache: dict[str, Any] | None = None) -> dict[str, Any]:
+    return _two_panel_time(
+        Path(out),
+        "fig8",
+        "voltage",
+        "V_ref [V]",
+        1.0,
+        "Fig. 8: motor reference voltage (the tachometer shows c V)",
+        {} if cache is None else cache,
+    )
+
+
+def _traces(
+    out: Path, name: str, runs_fn: Any, title: str, ref_label: str, panels: tuple[str, str]
+) -> dict[str, Any]:
+    from .plotting import _plt, save
+
+    plt = _plt()
+    runs = {cfg.name: runs_fn(cfg) for cfg in (EXPERIMENT, IDEAL)}
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 5.0))
+    nums: dict[str, Any] = {}
+    for ax, key, letter in zip(axes, panels, "ab"):
+        for cfg, style, lw, color in ((IDEAL, "-", 0.7, "0.6"), (EXPERIMENT, "-", 1.2, "tab:blue")):
+            r = runs[cfg.name][key]
+            if name == "fig10" and key == "shear" and cfg is EXPERIMENT:
+                style = ".-"
+            ax.plot(
+                1e3 * r.x.tip,
+                1e3 * r.y.tip,
+                style,
+                lw=lw,
+                ms=2,
+                color=color,
+                label=f"tip, {cfg.name} model",
+            )
+        r = runs[EXPERIMENT.name][key]
+        ax.plot(1e3 * r.x.xd, 1e3 * r.y.xd, "k--", lw=0.8, label=ref_label)
+        gain = "k = 0.34" if key == "shear" else "k = 0"
+        ax.set_title(
+            f"({letter}) {'with' if key == 'shear' else 'without'} shear feedback, {gain}",
+            fontsize=9,
+        )
+        ax.set_xlabel("X [mm]")
+        ax.set_ylabel("Y [mm]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    for cfg in (EXPERIMENT, IDEAL):
+        for key in ("shear", "pi"):
+            r = runs[cfg.name][key]
+            nums[f"{cfg.name}/{key}"] = {
+                "tracking_after_3s_max_m": r.tracking(after=3.0)["max"],
+                "tracking_after_3s_rms_m": r.tracking(after=3.0)["rms"],
+                "residual_tip_vibration_after_3s_m": max(
+                    r.x.metrics(after=3.0)["residual_vibration"]["max"],
+                    r.y.metrics(after=3.0)["residual_vibration"]["max"],
+                ),
+            }
+    fig.suptitle(title + f"\nexperiment model: {EXPERIMENT.description}", fontsize=9)
+    save(fig, out / f"{name}.png")
+    return nums
+
+
+def fig9(out: Path, cache: dict[str, Any] | None = None) -> dict[str, Any]:
+    return _traces(
+        Path(out),
+        "fig9",
+        circle_runs,
+        "Fig. 9: end-effector traces, circle r = 70 mm, 4 turns in 6 s, from rest at the origin",
+        "reference circle",
+        ("pi", "shear"),
+    )
+
+
+def fig10(out: Path, cache: dict[str, Any] | None = None) -> dict[str, Any]:
+    return _traces(
+        Path(out),
+        "fig10",
+        astroid_runs,
+        "Fig. 10: end-effector traces, trigonometric path with corners (astroid r = 70 mm, 3 s per loop)",
+        "reference path",
+        ("pi", "shear"),
+    )
+
+
+FIGURES = {"fig6": fig6, "fig7": fig7, "fig8": fig8, "fig9": fig9, "fig10": fig10}

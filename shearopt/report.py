@@ -1,0 +1,428 @@
+"""``shearopt reproduce``: run the paper's figures and the key studies, write
+``report.md`` and ``index.html`` (figures embedded) in one folder.
+
+Each section is a function returning a :class:`Section`; sections of later
+pipeline stages (optimization, FEM validation) are added when those modules
+exist. ``quick`` shrinks every study to a smoke-test size.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import json
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .params import ArmParams, Gains
+
+__all__ = ["reproduce", "Section"]
+
+
+@dataclass
+class Section:
+    title: str
+    text: list[str] = field(default_factory=list)
+    tables: list[tuple[list[str], list[list[str]]]] = field(default_factory=list)
+    images: list[tuple[str, str]] = field(default_factory=list)  # (file name, caption)
+    numbers: dict[str, Any] = field(default_factory=dict)
+
+
+def _f(x: Any, fmt: str = ".4g") -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float) and not np.isfinite(x):
+        return "nan"
+    return format(x, fmt)
+
+
+def section_spectrum(out: Path, quick: bool) -> Section:
+    from .convergence import modal_convergence
+    from .exact import exact_spectrum
+    from .model import ModalModel
+
+    p, g = ArmParams.paper(), Gains.paper_set_point()
+    sp = exact_spectrum(p, g, omega_max=1e4)
+    modal = ModalModel(p, 16).eigenvalues(g)
+    rows = []
+    for lam in sp.eigenvalues[sp.eigenvalues.imag >= 0]:
+        near = modal[np.argmin(np.abs(modal - lam))]
+        zeta = -lam.real / abs(lam)
+        rows.append(
+            [
+                _f(lam.real, ".8g"),
+                _f(lam.imag, ".8g"),
+                _f(zeta, ".4f"),
+                _f(abs(near - lam) / abs(lam), ".2e"),
+            ]
+        )
+    s = Section("Closed-loop spectrum at the paper's gains (k = 0.85, k1 = 79.2, k2 = 0.5)")
+    s.text.append(
+        f"Exact eigenvalues of the PDE (16) with |Im| <= 1e4 rad/s from the characteristic "
+        f"function; the argument principle counts {sp.counted} zeros in the search rectangle and "
+        f"{sp.eigenvalues.size} were found. The last column compares the N = 16 modal model "
+        "(residual form). The real eigenvalue near -5.7e4 1/s is the fast real root "
+        "(asymptote -alpha^1.5 / (2 c^2 k^2)); the one at -0.0063 is the slow PI pole."
+    )
+    s.tables.append((["Re [1/s]", "Im [rad/s]", "zeta [-]", "N=16 rel. error"], rows))
+    ns = (4, 8, 16) if quick else (4, 8, 16, 32, 64)
+    for k in (0.85, 9.19):
+        ct = modal_convergence(p, g.replace(k=k), ns=ns)
+        s.tables.append(
+            (
+                [f"N (k = {k})", "plain series: max rel. error", "residual form: max rel. error"],
+                ct.rows(),
+            )
+        )
+        s.text.append(
+            f"k = {k}: fitted order of the three lowest oscillatory eigenvalues: plain "
+            f"{ct.order_plain:.2f}, residual form {ct.order_residual:.2f} (until round-off)."
+        )
+        s.numbers[f"order_k{k}"] = {"plain": ct.order_plain, "residual": ct.order_residual}
+    s.numbers["fast_real"] = float(sp.real()[0])
+    return s
+
+
+def section_bounds(out: Path, quick: bool) -> Section:
+    from .bounds import bounds_hold, paper_bounds
+    from .maps import MapConfig, _compute_chunk
+    from .modes import first_eigenvalue
+
+    p = ArmParams.paper()
+    rep = paper_bounds(p, Gains.paper_set_point())
+    s = Section("The paper's sufficient conditions (17)-(18)")
+    rows = []
+    for name, chk in (("computed", rep.computed), ("quoted (paper)", rep.quoted)):
+        rows.append(
+            [
+                name,
+                _f(chk.lambda1, ".6g"),
+                _f(chk.k2_max, ".6g"),
+                _f(chk.k1_min, ".4g"),
+                _f(chk.k1_max, ".6g"),
+                str(chk.holds),
+            ]
+        )
+    s.tables.append(
+        (
+            [
+                "lambda1",
+                "value [rad^2/s^2]",
+                "k2 < [V/(m s)]",
+                "k1 > [V/m]",
+                "k1 < [V/m]",
+                "paper gains inside",
+            ],
+            rows,
+        )
+    )
+    s.text.append(
+        f"lambda1 = alpha beta_1^4 = {rep.computed.lambda1:.2f} rad^2/s^2 for this arm; the "
+        f"paper's 246.74 is 25 pi^2 and {rep.lambda1_ratio:.1f} times smaller."
+    )
+    rng = np.random.default_rng(0)
+    n = 400 if quick else 4000
+    k = 10 ** rng.uniform(-3, 1.7, n)
+    k1 = 10 ** rng.uniform(-4, 4, n)
+    k2 = 10 ** rng.uniform(-3, 5, n)
+    g = np.stack([k, k1, k2], 1)
+    st = _compute_chunk(MapConfig(p, 16, True, None, False), g)["stable"]
+    lines = []
+    for name, lam in (("computed", first_eigenvalue(p)), ("quoted", 246.74)):
+        inside = bounds_hold(p, k, k1, k2, lam)
+        lines.append(
+            [
+                name,
+                str(int(inside.sum())),
+                _f(100 * st[inside].mean() if inside.any() else float("nan"), ".1f"),
+                str(int((~inside).sum())),
+                _f(100 * st[~inside].mean(), ".1f"),
+            ]
+        )
+        s.numbers[f"share_stable_outside_{name}"] = float(st[~inside].mean())
+    s.tables.append(
+        (
+            ["lambda1", "points inside", "% stable inside", "points outside", "% stable outside"],
+            lines,
+        )
+    )
+    s.text.append(
+        "Random gains, log-uniform: k in [1e-3, 50], k1 in [1e-4, 1e4], k2 in [1e-3, 1e5]; "
+        "continuous loop, N = 16. The exact boundary for k, k2 > 0 is k1 = c l k2 k / alpha "
+        "(a quarter of (18)'s lower bound) until sqrt(c k2) nears the first mode; (18)'s upper "
+        "bound is no boundary."
+    )
+    return s
+
+
+def section_maps(out: Path, quick: bool) -> Section:
+    from .boundary import stability_boundary
+    from .maps import stability_map
+    from .plotting import plot_map_slice, save
+
+    p = ArmParams.paper()
+    n = 21 if quick else 61
+    s = Section("Stability maps")
+    bd = stability_boundary(p, {"k2": 0.5}, ("k", "k1"), omega_max=2e3, n_omega=2000)
+    ds = stability_map(
+        p,
+        k=np.linspace(-0.5, 20, n),
+        k1=np.linspace(0, 0.08, n),
+        k2=0.5,
+        n_modes=16,
+        progress=False,
+        executor="serial",
+    )
+    save(plot_map_slice(ds, "k", "k1", var="zeta_min", boundary=bd), out / "map_continuous.png")
+    s.images.append(
+        (
+            "map_continuous.png",
+            "Continuous loop near the exact boundary k1 = c l k2 k / alpha "
+            "(black), with (17)-(18) for both lambda1 (red, orange); colour: damping ratio of the "
+            "least damped mode.",
+        )
+    )
+    ds2 = stability_map(
+        p.replace(damping_ratio=0.01),
+        k=np.linspace(0, 3, n),
+        k1=np.linspace(0, 400, n),
+        k2=0.5,
+        sample_time=0.008,
+        n_modes=16,
+        progress=False,
+        executor="serial",
+    )
+    save(plot_map_slice(ds2, "k", "k1", var="zeta_min"), out / "map_sampled.png")
+    s.images.append(
+        (
+            "map_sampled.png",
+            "The 8 ms digital loop with 1 % modal damping: stable only below a "
+            "critical shear gain of about 1.0-1.3 V m^2 (grey: unstable).",
+        )
+    )
+    ds.to_netcdf(out / "map_continuous.nc")
+    ds2.to_netcdf(out / "map_sampled.nc")
+    s.numbers["sampled_stable_share"] = float(ds2.stable.mean())
+    return s
+
+
+def section_sampled(out: Path, quick: bool) -> Section:
+    from .sampled import sampled_loop, scan_shear_gain
+
+    base = ArmParams.paper()
+    ns = (8, 16) if quick else (16, 32, 64)
+    cases = [("point", 0.0, z) for z in ((0.0, 0.01) if quick else (0.0, 0.005, 0.01, 0.02))]
+    if not quick:
+        cases += [("gauges", 0.0, 0.01), ("point", 0.002, 0.01), ("point", 0.005, 0.01)]
+    rows = []
+    s = Section("The 8 ms digital controller: critical shear gain k*")
+    for sensor, lag, zeta in cases:
+        p = base.replace(sensor=sensor, motor_lag=lag, damping_ratio=zeta)
+        row = [sensor, _f(1e3 * lag, "g"), _f(zeta, "g")]
+        for n in ns:
+            sc = scan_shear_gain(p, n_modes=n, k_max=6.0, n_grid=81 if quick else 241)
+            row.append(
+                "unstable for all k" if sc.critical_gain is None else _f(sc.critical_gain, ".4f")
+            )
+        rho = sampled_loop(p, n_modes=ns[-1]).spectral_radius(Gains.paper_set_point())
+        row.append(_f(rho, ".6f"))
+        rows.append(row)
+        s.numbers[f"{sensor}/{lag}/{zeta}"] = row[3:]
+    s.tables.append(
+        (
+            ["sensor", "lag [ms]", "zeta"]
+            + [f"k* N={n}" for n in ns]
+            + [f"rho at k=0.85, N={ns[-1]}"],
+            rows,
+        )
+    )
+    from .sampled import critical_damping
+
+    zrows = []
+    for k in (0.85, 0.34):
+        row = [f"{k:g}"]
+        for n in ns:
+            z = critical_damping(base, Gains(k, 79.2, 0.5), n_modes=n, tol=1e-5)
+            row.append("-" if z is None else f"{100 * z:.3f} %")
+            s.numbers[f"critical_damping_k{k}_N{n}"] = z
+        zrows.append(row)
+    s.tables.append((["k [V m^2]"] + [f"least damping for stability, N={n}" for n in ns], zrows))
+    s.text.append(
+        "Exact zero-order hold at T = 8 ms (measure at t_j, hold V), paper's PI gains. Without "
+        "modal damping no k > 0 is stable and the spectral radius does not converge in N: the "
+        "held voltage steps the cart velocity, and the undamped modes above the Nyquist "
+        "frequency (392.7 rad/s; the second mode is at 544 rad/s) alias. With damping, k* "
+        "converges in N; the paper's k = 0.85 needs about 0.7 % damping or more."
+    )
+    return s
+
+
+def section_figures(out: Path, quick: bool) -> Section:
+    from .experiments import EXPERIMENT, IDEAL
+    from .figures import FIGURES
+
+    s = Section("The paper's experiments (Figures 6-10)")
+    s.text.append(f"Experiment model: {EXPERIMENT.description}. Ideal model: {IDEAL.description}.")
+    cache: dict[str, Any] = {}
+    captions = {
+        "fig6": "Fig. 6: shear sensor output, set point 100 mm (X; the model's Y axis is identical).",
+        "fig7": "Fig. 7: moving distance of the cart: shear feedback leaves it almost unchanged.",
+        "fig8": "Fig. 8: reference voltage.",
+        "fig9": "Fig. 9: circle traces without (a) and with (b) shear feedback.",
+        "fig10": "Fig. 10: trigonometric path with corners (astroid).",
+    }
+    rows = []
+    for name, fn in FIGURES.items():
+        nums = fn(out, cache)
+        s.images.append((f"{name}.png", captions[name]))
+        s.numbers[name] = nums
+    sp = s.numbers["fig7"]
+    for key in ("experiment/shear", "experiment/pi", "ideal/shear", "ideal/pi"):
+        v = sp[key]
+        rows.append(
+            [
+                key,
+                _f(v["cart_settling_s"], ".3f"),
+                _f(v["cart_overshoot_pct"], ".3f"),
+                _f(v["tip_settling_s"], ".3f"),
+                _f(1e3 * v["residual_tip_vibration_max_m"], ".3f"),
+                _f(v["peak_voltage_V"], ".3f"),
+            ]
+        )
+    s.tables.append(
+        (
+            [
+                "set point run",
+                "cart settling [s]",
+                "cart overshoot [%]",
+                "tip settling (2 %) [s]",
+                "tip vibration after 1.5 s [mm]",
+                "peak V [V]",
+            ],
+            rows,
+        )
+    )
+    rows9 = []
+    for key, v in s.numbers["fig9"].items():
+        rows9.append(
+            [
+                key,
+                _f(1e3 * v["tracking_after_3s_max_m"], ".3f"),
+                _f(1e3 * v["tracking_after_3s_rms_m"], ".3f"),
+            ]
+        )
+    s.tables.append((["circle run", "max tip error after 3 s [mm]", "RMS [mm]"], rows9))
+    return s
+
+
+SECTIONS: list[tuple[str, Callable[[Path, bool], Section]]] = [
+    ("spectrum", section_spectrum),
+    ("bounds", section_bounds),
+    ("maps", section_maps),
+    ("sampled", section_sampled),
+    ("figures", section_figures),
+]
+
+
+def _extra_sections() -> list[tuple[str, Callable[[Path, bool], Section]]]:
+    extra = []
+    try:
+        from .optimize import report_section as opt_section
+
+        extra.append(("optimization", opt_section))
+    except ImportError:
+        pass
+    try:
+        from .validate import report_section as val_section
+
+        extra.append(("validation", val_section))
+    except ImportError:
+        pass
+    return extra
+
+
+def _md(sections: list[Section], meta: dict[str, Any]) -> str:
+    lines = ["# shearopt report: Luo, Kitamura and Guo, shear force feedback, reproduced", ""]
+    lines += [f"- {k}: {v}" for k, v in meta.items()]
+    for s in sections:
+        lines += ["", f"## {s.title}", ""]
+        for t in s.text:
+            lines += [t, ""]
+        for head, rows in s.tables:
+            lines.append("| " + " | ".join(head) + " |")
+            lines.append("|" + "---|" * len(head))
+            lines += ["| " + " | ".join(r) + " |" for r in rows]
+            lines.append("")
+        for img, cap in s.images:
+            lines += [f"![{cap}]({img})", "", f"*{cap}*", ""]
+    return "\n".join(lines) + "\n"
+
+
+def _html(sections: list[Section], meta: dict[str, Any], out: Path) -> str:
+    e = html.escape
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>shearopt report</title>",
+        "<style>body{font-family:sans-serif;max-width:1000px;margin:auto;padding:1em}"
+        "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:2px 6px;"
+        "font-size:0.9em}img{max-width:100%}figcaption{font-size:0.85em;color:#444}</style></head><body>",
+        "<h1>shearopt report: shear force feedback of flexible robot arms, reproduced</h1><ul>",
+    ]
+    parts += [f"<li><b>{e(str(k))}</b>: {e(str(v))}</li>" for k, v in meta.items()]
+    parts.append("</ul>")
+    for s in sections:
+        parts.append(f"<h2>{e(s.title)}</h2>")
+        parts += [f"<p>{e(t)}</p>" for t in s.text]
+        for head, rows in s.tables:
+            parts.append("<table><tr>" + "".join(f"<th>{e(h)}</th>" for h in head) + "</tr>")
+            parts += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in rows]
+            parts.append("</table>")
+        for img, cap in s.images:
+            data = base64.b64encode((out / img).read_bytes()).decode()
+            parts.append(
+                f"<figure><img src='data:image/png;base64,{data}' alt='{e(cap)}'>"
+                f"<figcaption>{e(cap)}</figcaption></figure>"
+            )
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def reproduce(
+    out: str | Path = "shearopt-report", quick: bool = False, progress: bool = True
+) -> Path:
+    """Run every section, write report.md, index.html and numbers.json in ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    todo = SECTIONS + _extra_sections()
+    sections = []
+    from tqdm.auto import tqdm
+
+    bar = tqdm(todo, desc="reproduce", unit="section", disable=not progress)
+    for name, fn in bar:
+        bar.set_postfix_str(name)
+        ts = time.perf_counter()
+        sec = fn(out, quick)
+        sec.numbers["seconds"] = time.perf_counter() - ts
+        sections.append(sec)
+    meta = {
+        "shearopt version": __version__,
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "mode": "quick" if quick else "full (paper defaults)",
+        "run time [s]": f"{time.perf_counter() - t0:.1f}",
+        "python": platform.python_version(),
+        "paper parameters": json.dumps(ArmParams.paper().to_dict()),
+    }
+    (out / "report.md").write_text(_md(sections, meta))
+    (out / "index.html").write_text(_html(sections, meta, out))
+    (out / "numbers.json").write_text(
+        json.dumps({s.title: s.numbers for s in sections}, indent=1, default=str)
+    )
+    return out

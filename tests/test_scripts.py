@@ -1,0 +1,90 @@
+"""Every study, figure script and notebook runs on a small setting with one key number
+asserted (the scikit-fem test_examples pattern)."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load(path: Path):
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_sampled_critical_gain_study(tmp_path, capsys):
+    mod = _load(ROOT / "studies" / "sampled_critical_gain.py")
+    assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
+    rows = json.loads((tmp_path / "sampled_critical_gain.json").read_text())
+    damped = [r for r in rows if r["damping_ratio"] == 0.01 and r["sensor"] == "point"][0]
+    assert damped["k_star_N16"] == pytest.approx(1.241, abs=0.01)
+    undamped = [r for r in rows if r["damping_ratio"] == 0.0][0]
+    assert undamped["k_star_N16"] is None
+
+
+def test_gain_map_study(tmp_path):
+    mod = _load(ROOT / "studies" / "gain_map.py")
+    assert mod.main(["--quick", "--out", str(tmp_path), "--n-modes", "6"]) == 0
+    assert (tmp_path / "map_continuous_fine.png").exists()
+
+
+@pytest.mark.parametrize("n", [6, 7, 8, 9, 10])
+def test_paper_figure_scripts(tmp_path, n, capsys):
+    mod = _load(ROOT / "paper_figs" / f"fig{n}.py")
+    assert mod.main(["--out", str(tmp_path)]) == 0
+    assert (tmp_path / f"fig{n}.png").stat().st_size > 10_000
+    nums = json.loads(capsys.readouterr().out)
+    if n in (6, 7, 8):
+        # shear feedback cuts the residual tip vibration of the experiment model
+        assert (
+            nums["experiment/shear"]["residual_tip_vibration_max_m"]
+            < 0.3 * nums["experiment/pi"]["residual_tip_vibration_max_m"]
+        )
+        # and leaves the cart's motion almost unchanged (Fig. 7)
+        assert (
+            abs(
+                nums["experiment/shear"]["cart_settling_s"]
+                - nums["experiment/pi"]["cart_settling_s"]
+            )
+            < 0.05
+        )
+    else:
+        assert (
+            nums["experiment/shear"]["tracking_after_3s_max_m"]
+            < nums["experiment/pi"]["tracking_after_3s_max_m"]
+        )
+
+
+def test_reproduce_quick(tmp_path):
+    from shearopt.cli import main
+
+    assert main(["reproduce", "--quick", "--out", str(tmp_path), "--no-progress"]) == 0
+    md = (tmp_path / "report.md").read_text()
+    assert "fitted order" in md and "fig9.png" in md
+    html = (tmp_path / "index.html").read_text()
+    assert html.count("data:image/png;base64") >= 7
+    nums = json.loads((tmp_path / "numbers.json").read_text())
+    spec = [v for k, v in nums.items() if k.startswith("Closed-loop spectrum")][0]
+    assert spec["order_k0.85"]["residual"] > 7
+
+
+def test_explore_notebook_executes(tmp_path):
+    jupytext = pytest.importorskip("jupytext")
+    nbclient = pytest.importorskip("nbclient")
+    nb = jupytext.read(ROOT / "studies" / "explore.py")
+    client = nbclient.NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
+    client.execute()
+    outputs = "".join(
+        o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+    )
+    assert "stable share of the slice" in outputs
+    assert "tip settling time" in outputs
