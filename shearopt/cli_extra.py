@@ -76,7 +76,28 @@ def _cmd_reproduce(ns: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_validate(ns: argparse.Namespace) -> int:
+    import json
+
+    from .validate import claims
+
+    cl = claims(quick=ns.quick)
+    if ns.json:
+        print(json.dumps([c.to_dict() for c in cl], indent=1, default=float))
+        return 0
+    for c in cl:
+        print(f"{c.number}. {c.claim} [{c.where}]")
+        print(f"   verdict: {c.verdict.upper()}")
+        print(f"   how: {c.how}")
+        print(f"   numbers: {c.summary}")
+    return 0
+
+
 def register(sub: Any, add_params: Any, params_of: Any) -> None:
+    vp = sub.add_parser("validate", help="a verdict, with numbers, on each claim of the paper")
+    vp.add_argument("--quick", action="store_true", help="smaller scans")
+    vp.add_argument("--json", action="store_true")
+    vp.set_defaults(func=_cmd_validate)
     rp = sub.add_parser(
         "reproduce", help="the paper's figures and key studies -> report.md, index.html"
     )

@@ -574,7 +574,7 @@ def _real_axis_guesses(loop: _Loop, re0: float, re1: float) -> ComplexArray:
     return np.array(out, dtype=complex)
 
 
-def eigenfunction(params: ArmParams, gains: Gains, s: complex) -> tuple[complex, object]:
+def eigenfunction(params: ArmParams, gains: Gains, s: complex) -> tuple[complex, Any]:
     """The cart amplitude X and the absolute displacement u(r) of the eigenmode at s.
 
     Returns ``(X, u)`` where ``u(r, derivative=0)`` evaluates d^j u/dr^j; the

@@ -88,3 +88,15 @@ def test_explore_notebook_executes(tmp_path):
     )
     assert "stable share of the slice" in outputs
     assert "tip settling time" in outputs
+
+
+def test_claims_study_and_cli(tmp_path, capsys):
+    mod = _load(ROOT / "studies" / "claims.py")
+    assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "claims.json").read_text())
+    assert [d["verdict"] for d in data][4] == "refuted"  # lambda1 = 246.74
+    from shearopt.cli import main
+
+    capsys.readouterr()
+    assert main(["validate", "--quick", "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)) == 9

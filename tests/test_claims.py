@@ -1,0 +1,79 @@
+"""Each verdict of shearopt validate, asserted (the test fails if a verdict changes)."""
+
+import pytest
+
+from shearopt import validate
+
+
+@pytest.fixture(scope="module")
+def quick_claims():
+    return {c.number: c for c in validate.claims(quick=True)}
+
+
+def test_claim1_exponential_stability(quick_claims):
+    c = quick_claims[1]
+    assert c.verdict == "holds"
+    rates = c.numbers["max_re_by_k"]
+    assert all(r < 0 for r in rates.values())
+    # decay rate proportional to c k at small k (first mode: c k gamma_1^2 omega_1^2 / (2 alpha))
+    assert rates[0.01] == pytest.approx(0.01 * rates[1.0], rel=0.05)
+
+
+def test_claim2_strain_feedback_sign(quick_claims):
+    c = quick_claims[2]
+    assert c.verdict == "refuted"
+    assert c.numbers["min_re_k+0.1"] > 0 and c.numbers["max_re_k-0.1"] < 0
+    assert c.numbers["rho_sampled_k-1_zeta1pc"] < 1
+
+
+def test_claim3_position_unchanged(quick_claims):
+    c = quick_claims[3]
+    assert c.numbers["max_cart_difference_m"] < 0.01 * 0.1
+    assert (
+        c.numbers["tip_vibration_after_1.5s_shear_m"]
+        < 0.2 * c.numbers["tip_vibration_after_1.5s_pi_m"]
+    )
+
+
+def test_claim4_bounds(quick_claims):
+    c = quick_claims[4]
+    assert c.verdict == "holds, qualified"
+    assert c.numbers["computed"]["stable_inside"] == 1.0
+    assert c.numbers["exact_k1_slope_at_k2_0.5"] == pytest.approx(
+        c.numbers["bound18_k1_slope"] / 4, rel=1e-4
+    )
+
+
+def test_claim5_lambda1(quick_claims):
+    c = quick_claims[5]
+    assert c.verdict == "refuted"
+    assert c.numbers["ratio"] == pytest.approx(30.506, rel=1e-4)
+
+
+def test_claim6_payload(quick_claims):
+    assert quick_claims[6].verdict == "holds"
+
+
+def test_claim7_torque_drive(quick_claims):
+    c = quick_claims[7]
+    assert c.verdict == "holds"
+    # shear rate with a torque drive is the velocity servo's shear loop with k / tau
+    assert c.numbers["max_re_shear_rate_k0.01"] == pytest.approx(
+        c.numbers["velocity_servo_k1"], rel=1e-9
+    )
+
+
+def test_claim8_sampling(quick_claims):
+    c = quick_claims[8]
+    assert c.numbers["k_star_undamped"] is None
+    assert 0.005 < c.numbers["least_damping_k0.85"] < 0.01
+    assert c.numbers["k_star_zeta1pc_gauges"] == pytest.approx(
+        c.numbers["k_star_zeta1pc_point"], rel=1e-3
+    )
+
+
+def test_claim9_energy_rate(quick_claims):
+    c = quick_claims[9]
+    assert c.verdict == "corrected"
+    assert c.numbers["ratio_to_c_k"] == pytest.approx(1.0, rel=1e-9)
+    assert c.numbers["ratio_to_c_k_over_alpha"] == pytest.approx(78.91, rel=1e-9)
