@@ -93,7 +93,64 @@ def _cmd_validate(ns: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_optimize(ns: argparse.Namespace) -> int:
+    from .optimize import DEFAULT_PARAMS, DesignSpec, optimize_gains
+
+    scen: list[dict[str, float]] = [{}]
+    for mu in ns.payload or []:
+        scen.append({"payload_ratio": float(mu)})
+    for z in ns.damping or []:
+        scen.append({"damping_ratio": float(z)})
+    spec = DesignSpec(voltage_limit=ns.voltage_limit, rho_max=ns.rho_max)
+    des = optimize_gains(
+        DEFAULT_PARAMS,
+        spec=spec,
+        n_modes=ns.n_modes,
+        scenarios=scen,
+        grid=3 if ns.quick else 5,
+        starts=2 if ns.quick else 3,
+    )
+    out = Path(ns.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "design.json").write_text(des.to_json())
+    from .plotting import plot_responses, save
+    from .references import SetPoint
+    from .simulate import simulate
+
+    series = []
+    for name, g in (("paper gains", None), ("optimized", des.gains)):
+        from .params import Gains
+
+        gg = g or Gains.paper_set_point()
+        r = simulate(
+            des.scenarios[0],
+            gg,
+            SetPoint(0.1),
+            spec.t_final,
+            sample_time=des.sample_time,
+            n_modes=des.n_modes,
+        )
+        series.append({"t": r.t, "y": 1e3 * r.tip, "label": f"tip, {name}"})
+    save(plot_responses(series, "tip [mm]", "set point 100 mm, 8 ms loop"), out / "design.png")
+    g = des.gains
+    print(
+        f"k = {g.k:.4f} V m^2, k1 = {g.k1:.3f} V/m, k2 = {g.k2:.4f} V/(m s); worst tip settling "
+        f"{des.tip_settling:.3f} s; certified: {all(c['certified'] for c in des.certificate)}; "
+        f"wrote {out / 'design.json'} and {out / 'design.png'}"
+    )
+    return 0
+
+
 def register(sub: Any, add_params: Any, params_of: Any) -> None:
+    op = sub.add_parser("optimize", help="gains for the shortest tip settling at 8 ms, certified")
+    op.add_argument("--n-modes", type=int, default=12)
+    op.add_argument("--voltage-limit", type=float, default=10.0, help="|V| bound [V]")
+    op.add_argument("--rho-max", type=float, default=0.9999, help="spectral radius bound [-]")
+    op.add_argument("--payload", type=float, nargs="*", help="extra scenarios: payload ratios [-]")
+    op.add_argument("--damping", type=float, nargs="*", help="extra scenarios: damping ratios [-]")
+    op.add_argument("--out", default="shearopt-design")
+    op.add_argument("--quick", action="store_true")
+    op.set_defaults(func=_cmd_optimize)
     vp = sub.add_parser("validate", help="a verdict, with numbers, on each claim of the paper")
     vp.add_argument("--quick", action="store_true", help="smaller scans")
     vp.add_argument("--json", action="store_true")

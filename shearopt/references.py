@@ -21,6 +21,7 @@ __all__ = [
     "Astroid",
     "FunctionReference",
     "SampledReference",
+    "DiscreteReference",
     "as_reference",
 ]
 
@@ -182,7 +183,9 @@ class SampledReference:
 
 def as_reference(ref: Any) -> Any:
     """Accept a reference object, a number (set point [m]) or a callable x_d(t)."""
-    if isinstance(ref, (SetPoint, Circle, Astroid, FunctionReference, SampledReference)):
+    if isinstance(
+        ref, (SetPoint, Circle, Astroid, FunctionReference, SampledReference, DiscreteReference)
+    ):
         return ref
     if isinstance(ref, (int, float)) and not isinstance(ref, bool):
         return SetPoint(float(ref))
@@ -191,3 +194,37 @@ def as_reference(ref: Any) -> Any:
     raise ValueError(
         f"unknown reference {ref!r}: use SetPoint, Circle, Astroid, SampledReference, a number [m] or a callable"
     )
+
+
+@dataclass(frozen=True)
+class DiscreteReference:
+    """A reference given to the digital controller as samples r_j at t_j = j T, held
+    in between, with the feedforward velocity (r_{j+1} - r_j) / T; the last sample is
+    held for ever. This is what a trajectory planner sends; a shaped reference
+    designed on the sampling grid is reproduced exactly by the sampled simulation.
+
+    Parameters
+    ----------
+    sample_time : float
+        T. [s]
+    values : array
+        r_0, r_1, ... [m]
+    """
+
+    sample_time: float
+    values: NDArray[Any]
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.values, dtype=float)
+        if v.ndim != 1 or v.size < 1 or not np.all(np.isfinite(v)):
+            raise ValueError("DiscreteReference values must be a finite 1-D array [m]")
+        if not (math.isfinite(self.sample_time) and self.sample_time > 0):
+            raise ValueError("DiscreteReference sample_time must be > 0 [s]")
+        object.__setattr__(self, "values", v)
+
+    def __call__(self, t: Any) -> Triple:
+        t = np.asarray(t, dtype=float)
+        v = self.values
+        j = np.clip(np.floor(t / self.sample_time + 1e-9).astype(int), 0, v.size - 1)
+        nxt = np.minimum(j + 1, v.size - 1)
+        return v[j], (v[nxt] - v[j]) / self.sample_time, np.zeros_like(t)

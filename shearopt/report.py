@@ -1,9 +1,9 @@
 """``shearopt reproduce``: run the paper's figures and the key studies, write
 ``report.md`` and ``index.html`` (figures embedded) in one folder.
 
-Each section is a function returning a :class:`Section`; sections of later
-pipeline stages (optimization, FEM validation) are added when those modules
-exist. ``quick`` shrinks every study to a smoke-test size.
+Each section is a function returning a :class:`Section` (spectrum, bounds, maps,
+sampled-data, figures, optimization, FEM validation and claims). ``quick`` shrinks
+every study to a smoke-test size.
 """
 
 from __future__ import annotations
@@ -329,24 +329,21 @@ SECTIONS: list[tuple[str, Callable[[Path, bool], Section]]] = [
     ("maps", section_maps),
     ("sampled", section_sampled),
     ("figures", section_figures),
+    ("optimization", lambda out, quick: _optimize_section(out, quick)),
+    ("validation", lambda out, quick: _validate_section(out, quick)),
 ]
 
 
-def _extra_sections() -> list[tuple[str, Callable[[Path, bool], Section]]]:
-    extra = []
-    try:
-        from .optimize import report_section as opt_section
+def _optimize_section(out: Path, quick: bool) -> Section:
+    from .optimize import report_section
 
-        extra.append(("optimization", opt_section))
-    except ImportError:
-        pass
-    try:
-        from .validate import report_section as val_section
+    return report_section(out, quick)  # type: ignore[no-any-return]
 
-        extra.append(("validation", val_section))
-    except ImportError:
-        pass
-    return extra
+
+def _validate_section(out: Path, quick: bool) -> Section:
+    from .validate import report_section
+
+    return report_section(out, quick)  # type: ignore[no-any-return]
 
 
 def _md(sections: list[Section], meta: dict[str, Any]) -> str:
@@ -401,7 +398,7 @@ def reproduce(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    todo = SECTIONS + _extra_sections()
+    todo = SECTIONS
     sections = []
     from tqdm.auto import tqdm
 

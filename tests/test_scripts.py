@@ -100,3 +100,16 @@ def test_claims_study_and_cli(tmp_path, capsys):
     capsys.readouterr()
     assert main(["validate", "--quick", "--json"]) == 0
     assert len(json.loads(capsys.readouterr().out)) == 9
+
+
+def test_optimize_cli_and_study(tmp_path, capsys):
+    from shearopt.cli import main
+
+    assert main(["optimize", "--quick", "--n-modes", "4", "--out", str(tmp_path / "d")]) == 0
+    d = json.loads((tmp_path / "d" / "design.json").read_text())
+    assert all(c["certified"] for c in d["certificate"])
+    assert (tmp_path / "d" / "design.png").exists()
+    mod = _load(ROOT / "studies" / "optimize_gains.py")
+    assert mod.main(["--quick", "--out", str(tmp_path / "s")]) == 0
+    table = (tmp_path / "s" / "optimize_gains.md").read_text()
+    assert "optimized+shaped" in table
