@@ -3,26 +3,13 @@
 python paper_figs/fig8.py [--out DIR]
 """
 
-from __future__ import annotations
-
-import argparse
-import json
 import sys
-from collections.abc import Sequence
-from pathlib import Path
 
-from shearopt.figures import fig8
+from shearopt.figures import script_main
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--out", default="results/paper_figs")
-    ns = ap.parse_args(argv)
-    out = Path(ns.out)
-    out.mkdir(parents=True, exist_ok=True)
-    nums = fig8(out)
-    print(json.dumps(nums, indent=1))
-    return 0
+def main(argv=None) -> int:
+    return script_main("fig8", argv)
 
 
 if __name__ == "__main__":

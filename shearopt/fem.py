@@ -44,6 +44,26 @@ from .params import ArmParams, Gains
 __all__ = ["FEMModel", "FEMResponse"]
 
 
+def _hermite(xi: Any, h: float, derivative: int = 0) -> NDArray[Any]:
+    """Cubic Hermite shape functions (w0, theta0, w1, theta1) on an element of length h at
+    local coordinates xi in [0, 1], or their second derivatives in r; shape (4, len(xi))."""
+    xi = np.asarray(xi, dtype=float)
+    if derivative == 0:
+        return np.stack(
+            [
+                1 - 3 * xi**2 + 2 * xi**3,
+                h * (xi - 2 * xi**2 + xi**3),
+                3 * xi**2 - 2 * xi**3,
+                h * (-(xi**2) + xi**3),
+            ]
+        )
+    if derivative == 2:
+        return np.stack(
+            [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h]
+        )
+    raise ValueError("derivative must be 0 or 2")
+
+
 def _element(h: float, alpha: float) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
     m = (h / 420.0) * np.array(
         [
@@ -175,14 +195,7 @@ class FEMModel:
                 continue
             r = a + 0.5 * (b - a) * (xg + 1)
             xi = (r - e * h) / h
-            n = np.stack(
-                [
-                    1 - 3 * xi**2 + 2 * xi**3,
-                    h * (xi - 2 * xi**2 + xi**3),
-                    3 * xi**2 - 2 * xi**3,
-                    h * (-(xi**2) + xi**3),
-                ]
-            )
+            n = _hermite(xi, h)
             full[2 * e : 2 * e + 4] += (n * ((r - eps) * wg * 0.5 * (b - a))).sum(axis=1)
         m_tip = self.params.payload_ratio * length
         full[-2] += m_tip * (length - eps)
@@ -193,20 +206,8 @@ class FEMModel:
         """Row giving d^j w / dr^j (r) from the nodal values (free DOFs)."""
         ne, h = self.n_elements, self._h
         e = min(int(r / h), ne - 1)
-        xi = (r - e * h) / h
-        if derivative == 0:
-            n = [
-                1 - 3 * xi**2 + 2 * xi**3,
-                h * (xi - 2 * xi**2 + xi**3),
-                3 * xi**2 - 2 * xi**3,
-                h * (-(xi**2) + xi**3),
-            ]
-        elif derivative == 2:
-            n = [(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h]
-        else:
-            raise ValueError("derivative must be 0 or 2")
         full = np.zeros(2 * (ne + 1))
-        full[2 * e : 2 * e + 4] = n
+        full[2 * e : 2 * e + 4] = _hermite([(r - e * h) / h], h, derivative)[:, 0]
         return full[self.free]
 
     def sensors(self) -> dict[str, tuple[NDArray[Any], NDArray[Any], float]]:
@@ -334,14 +335,7 @@ class FEMModel:
             r = e * h + 0.5 * h * (xg + 1)
             xi = 0.5 * (xg + 1)
             q = self.params.alpha * 360.0 * (r / length) ** 2 / length**4
-            n = np.stack(
-                [
-                    1 - 3 * xi**2 + 2 * xi**3,
-                    h * (xi - 2 * xi**2 + xi**3),
-                    3 * xi**2 - 2 * xi**3,
-                    h * (-(xi**2) + xi**3),
-                ]
-            )
+            n = _hermite(xi, h)
             load[2 * e : 2 * e + 4] += (n * (q * wg * 0.5 * h)).sum(axis=1)
         w = scipy.sparse.linalg.spsolve(self.K, load[self.free])
         return np.asarray(w * tip_deflection / w[-2])

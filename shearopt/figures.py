@@ -200,3 +200,17 @@ def fig10(out: Path, cache: dict[str, Any] | None = None) -> dict[str, Any]:
 
 
 FIGURES = {"fig6": fig6, "fig7": fig7, "fig8": fig8, "fig9": fig9, "fig10": fig10}
+
+
+def script_main(name: str, argv: Any = None) -> int:
+    """The body of ``paper_figs/<name>.py``: write the PNG, print the numbers as JSON."""
+    import argparse
+    import json
+
+    ap = argparse.ArgumentParser(description=f"{name} of Luo, Kitamura and Guo in simulation")
+    ap.add_argument("--out", default="results/paper_figs")
+    ns = ap.parse_args(argv)
+    out = Path(ns.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(json.dumps(FIGURES[name](out), indent=1))
+    return 0
