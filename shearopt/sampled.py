@@ -140,6 +140,22 @@ class HeldPlant:
         e, g = self.free(tau)
         return e @ self.J, e @ self.Jv + g
 
+    def substeps(self, delta: float, n_sub: int) -> tuple[NDArray[Any], NDArray[Any]]:
+        """(E, G) stacks with xi(t + i delta) = E[i-1] xi + G[i-1] V, i = 1..n_sub, cached."""
+        cache = self.__dict__.setdefault("_sub_cache", {})
+        key = (float(delta), int(n_sub))
+        if key not in cache:
+            e_d, g_d = self.free(delta)
+            nx = e_d.shape[0]
+            E = np.empty((n_sub, nx, nx))
+            G = np.empty((n_sub, nx))
+            ei, gi = np.eye(nx), np.zeros(nx)
+            for i in range(n_sub):
+                ei, gi = e_d @ ei, e_d @ gi + g_d
+                E[i], G[i] = ei, gi
+            cache[key] = (E, G)
+        return cache[key]  # type: ignore[no-any-return]
+
     def free(self, tau: float) -> tuple[NDArray[Any], NDArray[Any]]:
         """(e^{F tau}, int_0^tau e^{F s} ds H): evolution with V held, no jump."""
         n = self.F.shape[0]

@@ -27,7 +27,7 @@ from .metrics import residual_vibration, step_info, tracking_error
 from .model import ModalModel
 from .params import ArmParams, Gains
 from .references import SetPoint, as_reference
-from .sampled import held_plant
+from .sampled import HeldPlant, held_plant
 
 __all__ = ["simulate", "simulate_xy", "Response", "ResponseXY"]
 
@@ -123,6 +123,7 @@ def simulate(
     dt: float | None = None,
     residual: bool = True,
     model: ModalModel | None = None,
+    plant: HeldPlant | None = None,
 ) -> Response:
     """Simulate one axis of the closed loop from rest.
 
@@ -153,6 +154,9 @@ def simulate(
         Residual mode in the modal model. [-]
     model : ModalModel, optional
         A prebuilt model for these params (saves the set-up).
+    plant : HeldPlant, optional
+        A prebuilt held-input plant for sampled runs (``shearopt.sampled.held_plant``),
+        which also caches the sub-step matrices between runs.
     """
     _check(t_final, sample_time, dt)
     if noise is not None and (not np.isfinite(noise) or noise < 0):
@@ -179,6 +183,7 @@ def simulate(
         dt,
         residual,
         model,
+        plant,
     )
 
 
@@ -187,7 +192,9 @@ def simulate_xy(
 ) -> ResponseXY:
     """The same law on both axes, independently (as in the experiment)."""
     model = kw.pop("model", None)
-    if model is None and kw.get("sample_time") is None:
+    if kw.get("plant") is not None:
+        model = None
+    elif model is None and kw.get("sample_time") is None:
         model = ModalModel(params, kw.get("n_modes", 16), residual=kw.get("residual", True))
     rx = simulate(params, gains, ref_x, t_final, model=model, **kw)
     if kw.get("seed") is not None:
@@ -312,8 +319,9 @@ def _sampled(
     dt: float | None,
     residual: bool,
     model: ModalModel | None,
+    plant: HeldPlant | None = None,
 ) -> Response:
-    hp = held_plant(params, n_modes, residual, model)
+    hp = plant if plant is not None else held_plant(params, n_modes, residual, model)
     n_sub = max(1, int(round(T / (dt or T / 8))))
     delta = T / n_sub
     n_samp = int(np.floor(t_final / T + 1e-9))
@@ -325,14 +333,8 @@ def _sampled(
     rng = np.random.default_rng(seed)
     noise_v = rng.normal(0.0, noise, n_samp + 1) if noise else np.zeros(n_samp + 1)
     # evolution over sub-steps i delta, i = 1..n_sub, with V held and no jump
-    e_d, g_d = hp.free(delta)
+    E, G = hp.substeps(delta, n_sub)
     nx = hp.F.shape[0]
-    E = np.empty((n_sub, nx, nx))
-    G = np.empty((n_sub, nx))
-    ei, gi = np.eye(nx), np.zeros(nx)
-    for i in range(n_sub):
-        ei, gi = e_d @ ei, e_d @ gi + g_d
-        E[i], G[i] = ei, gi
     e_T, g_T = E[-1], G[-1]
     xi = np.zeros(nx)
     v_prev = 0.0
