@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 
 from .params import ArmParams, Gains
 
-__all__ = ["FEMModel", "FEMResponse"]
+__all__ = ["FEMModel", "FEMResponse", "fem_held_plant"]
 
 
 def _hermite(xi: Any, h: float, derivative: int = 0) -> NDArray[Any]:
@@ -417,3 +417,51 @@ class FEMModel:
         return FEMResponse(
             t, z[:, 0], z[:, 0] + defl, defl, shear, volt, energy, acc * shear_pt_dot
         )
+
+
+def fem_held_plant(fem: FEMModel) -> Any:
+    """The FEM arm with the ideal velocity servo as a sampled-data plant
+    (:class:`shearopt.sampled.HeldPlant`), in the mesh's modal coordinates: between
+    samples the cart velocity is held (x_tt = 0, so the sensors read a . eta with no
+    acceleration term); at a sample it jumps to c V and the arm gets the impulse
+    eta_t -> eta_t - Phi^T f (c V - v). Lets :func:`shearopt.simulate.simulate`
+    re-run a digital design on the independent discretization."""
+    from .sampled import HeldPlant
+
+    p = fem.params
+    if not p.ideal_servo:
+        raise ValueError(
+            "fem_held_plant: only the ideal velocity servo (motor_lag = 0 [s]) is discretized"
+        )
+    sens = fem.sensors()
+    om, _ = fem.structural_modes()
+    pf = fem._pf
+    n = om.size
+    nz = 3 + 2 * n
+    iw, iv = slice(3, 3 + n), slice(3 + n, 3 + 2 * n)
+    F = np.zeros((nz, nz))
+    F[0, 2] = 1.0
+    F[iw, iv] = np.eye(n)
+    F[iv, iw] = -np.diag(om**2)
+    F[iv, iv] = -np.diag(2 * p.damping_ratio * om)
+    H = np.zeros(nz)
+    J = np.eye(nz)
+    J[2, 2] = 0.0
+    J[iv, 2] = pf
+    Jv = np.zeros(nz)
+    Jv[2] = p.servo_gain
+    Jv[iv] = -pf * p.servo_gain
+    key = "strain" if p.controller == "strain" else ("shear" if p.sensor == "point" else "gauges")
+    Cy = np.zeros((3, nz))
+    Cy[0, 0], Cy[1, 1] = 1.0, 1.0
+    Cy[2, iw] = sens[key][0]
+    cout = {}
+    for name, k in (("deflection", "tip"), ("shear", key), ("root_strain", "strain")):
+        r = np.zeros(nz)
+        r[iw] = sens[k][0]
+        cout[name] = r
+    tip = cout["deflection"].copy()
+    tip[0] = 1.0
+    cout["tip"] = tip
+    names = ("x", "I", "v", *[f"eta{i + 1}" for i in range(n)], *[f"deta{i + 1}" for i in range(n)])
+    return HeldPlant(F, H, J, Jv, Cy, cout, names, p.servo_gain, True)

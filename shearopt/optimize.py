@@ -178,11 +178,25 @@ def design_metrics(
     sample_time: float,
     n_modes: int,
     t_final: float | None = None,
+    fem_elements: int | None = None,
 ) -> dict[str, Any]:
-    """True metrics of a gain set in one scenario (simulate on a T/16 grid)."""
+    """True metrics of a gain set in one scenario (simulate on a T/16 grid), in the modal
+    model with ``n_modes`` or, with ``fem_elements``, in the Hermite FEM (ideal servo)."""
     tf = (t_final or spec.t_final) + 1.0
+    plant = None
+    if fem_elements is not None:
+        from .fem import FEMModel, fem_held_plant
+
+        plant = fem_held_plant(FEMModel(params, fem_elements))
     r = simulate(
-        params, gains, reference, tf, sample_time=sample_time, n_modes=n_modes, dt=sample_time / 16
+        params,
+        gains,
+        reference,
+        tf,
+        sample_time=sample_time,
+        n_modes=n_modes,
+        dt=sample_time / 16,
+        plant=plant,
     )
     final = float(r.xd[-1])
     m = r.metrics(after=tf / 2)
@@ -197,7 +211,14 @@ def design_metrics(
     cart_settle = (
         float(r.t[cart_out[-1] + 1]) if cart_out.size and cart_out[-1] + 1 < r.t.size else 0.0
     )
-    rho = sampled_loop(params, sample_time, n_modes).spectral_radius(gains)
+    if plant is None:
+        rho = sampled_loop(params, sample_time, n_modes).spectral_radius(gains)
+    else:
+        a, b = plant.transition(sample_time)
+        a = a.copy()
+        a[1, 0] += sample_time
+        k_row = -gains.k1 * plant.Cy[0] - gains.k2 * plant.Cy[1] - gains.k * plant.Cy[2]
+        rho = float(np.abs(np.linalg.eigvals(a + np.outer(b, k_row))).max())
     return {
         "tip_settling_s": settle,
         "cart_settling_s": cart_settle,

@@ -338,29 +338,40 @@ def _sampled(
     e_T, g_T = E[-1], G[-1]
     xi = np.zeros(nx)
     v_prev = 0.0
-    post = np.empty((n_samp, nx))  # state just after each jump
     volts = np.empty(n_samp)
     seen = np.empty(n_samp)
     cy = hp.Cy
+    # one period in one product: xi_{j+1} = (e_T J) xi_j + (e_T Jv + g_T) V_j + e_T e_I T e_j
+    a_j = e_T @ hp.J
+    b_j = e_T @ hp.Jv + g_T
+    e_i = e_T[:, 1]
+    pre = np.empty((n_samp, nx))  # state at each sample, before the jump
+    cx, c_int, c_sig = cy[0], cy[1], cy[2]
     for j in range(n_samp):
-        meas = cy @ xi
-        sig = meas[2] + noise_v[j]
+        pre[j] = xi
+        x_j = cx @ xi
+        sig = c_sig @ xi + noise_v[j]
         seen[j] = sig
-        v_new = xd_t[j] / c - k1 * (meas[0] - xd[j]) - k2 * meas[1] - k * sig
+        v_new = xd_t[j] / c - k1 * (x_j - xd[j]) - k2 * (c_int @ xi) - k * sig
         if lim is not None:
             v_new = min(max(v_new, -lim), lim)
         v_app = v_prev if delay else v_new
         v_prev = v_new
-        xi = hp.J @ xi + hp.Jv * v_app
-        xi[1] += T * (meas[0] - xd[j])
-        post[j] = xi
         volts[j] = v_app
-        xi = e_T @ xi + g_T * v_app
-        if not np.all(np.abs(xi) < 1e100):
+        xi = a_j @ xi + b_j * v_app + e_i * (T * (x_j - xd[j]))
+        if j % 64 == 63 and not np.all(np.abs(xi) < 1e100):
             raise RuntimeError(
                 f"the sampled loop diverged by t = {tj[j + 1]:.4g} s: it is unstable at "
                 f"T = {T:g} s with these gains (see shearopt.sampled.sampled_loop)"
             )
+    if not np.all(np.isfinite(xi)) or not np.all(np.abs(xi) < 1e100):
+        raise RuntimeError(
+            f"the sampled loop diverged by t = {t_final:.4g} s: it is unstable at "
+            f"T = {T:g} s with these gains (see shearopt.sampled.sampled_loop)"
+        )
+    # the states just after each jump, and the integral update, vectorized
+    post = pre @ hp.J.T + volts[:, None] * hp.Jv[None, :]
+    post[:, 1] += T * (pre @ cx - xd[:n_samp])
     # intra-sample outputs: xi(t_j + i delta) = E_i post_j + G_i V_j
     traj = np.einsum("iab,jb->jia", E, post) + volts[:, None, None] * G[None, :, :]
     traj = traj.reshape(-1, nx)

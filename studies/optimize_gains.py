@@ -51,6 +51,9 @@ def compute(quick: bool) -> dict[str, object]:
             for model_n in (n, 2 * n):
                 m = design_metrics(sc, g, ref, spec, 0.008, model_n)
                 rows.append({"scenario": scen[i], "design": name, "n_modes": model_n, **m})
+            n_el = 16 if quick else 48
+            m = design_metrics(sc, g, ref, spec, 0.008, n, fem_elements=n_el)
+            rows.append({"scenario": scen[i], "design": name, "n_modes": f"FEM {n_el}", **m})
     return {
         "design": json.loads(des.to_json()),
         "rows": rows,

@@ -86,3 +86,15 @@ def test_fem_bad_input(paper):
         FEMModel(paper, 0)
     with pytest.raises(ValueError, match="shear_rate"):
         FEMModel(paper.replace(motor="torque", motor_lag=0.01, controller="shear_rate"), 8)
+
+
+def test_fem_sampled_loop_matches_modal():
+    """The 8 ms digital loop on the FEM (ideal servo, gauges, 1 % damping) against the
+    modal model with N = 32: the tip agrees to 1e-5 m."""
+    from shearopt.fem import fem_held_plant
+
+    p = ArmParams.paper().replace(sensor="gauges", damping_ratio=0.01)
+    g = Gains.paper_set_point()
+    ref = simulate(p, g, 0.1, 2.0, sample_time=0.008, n_modes=32, dt=0.001)
+    r = simulate(p, g, 0.1, 2.0, sample_time=0.008, plant=fem_held_plant(FEMModel(p, 64)), dt=0.001)
+    assert np.max(np.abs(r.tip - ref.tip)) < 1e-5
