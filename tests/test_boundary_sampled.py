@@ -103,6 +103,19 @@ def test_critical_gain_converged_and_damping_needed(paper):
     assert k16 == pytest.approx(k32, rel=1e-3)
     assert 0.85 < k32 < 3.0
     assert sampled_loop(p, n_modes=32).spectral_radius(Gains(0.85, 79.2, 0.5)) < 1
+    # the independent discretization (Hermite FEM in the same 8 ms loop) has the same k*
+    from shearopt.fem import FEMModel, fem_held_plant
+
+    hp = fem_held_plant(FEMModel(p, 32))
+    a, b = hp.transition(0.008)
+    a = a.copy()
+    a[1, 0] += 0.008
+
+    def rho(k):
+        row = -79.2 * hp.Cy[0] - 0.5 * hp.Cy[1] - k * hp.Cy[2]
+        return np.abs(np.linalg.eigvals(a + np.outer(b, row))).max()
+
+    assert rho(0.995 * k32) < 1 < rho(1.005 * k32)
 
 
 def test_delay_adds_a_state(paper):

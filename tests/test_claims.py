@@ -15,8 +15,18 @@ def test_claim1_exponential_stability(quick_claims):
     assert c.verdict == "holds"
     rates = c.numbers["max_re_by_k"]
     assert all(r < 0 for r in rates.values())
-    # decay rate proportional to c k at small k (first mode: c k gamma_1^2 omega_1^2 / (2 alpha))
-    assert rates[0.01] == pytest.approx(0.01 * rates[1.0], rel=0.05)
+    # first-order perturbation of mode 1 at small k: q_tt + omega^2 q = -gamma x_tt with
+    # x_t = -c k phi3(0) q and phi3(0) = -gamma omega^2 / alpha (phi3 = third derivative)
+    # give Re(lambda_1) = -c k gamma_1^2 omega_1^2 / (2 alpha); gamma_1 by quadrature.
+    from scipy.integrate import quad
+
+    from shearopt import ArmParams, cantilever_modes
+
+    p = ArmParams.paper()
+    ms = cantilever_modes(p, 1)
+    gamma1 = quad(lambda r: ms.shape([r])[0, 0], 0, p.length)[0]
+    predicted = -p.servo_gain * 0.01 * gamma1**2 * ms.omega[0] ** 2 / (2 * p.alpha)
+    assert rates[0.01] == pytest.approx(predicted, rel=2e-3)
 
 
 def test_claim2_strain_feedback_sign(quick_claims):
@@ -47,7 +57,8 @@ def test_claim4_bounds(quick_claims):
 def test_claim5_lambda1(quick_claims):
     c = quick_claims[5]
     assert c.verdict == "refuted"
-    assert c.numbers["ratio"] == pytest.approx(30.506, rel=1e-4)
+    # from the tabulated root beta_1 l = 1.87510407 (Blevins)
+    assert c.numbers["ratio"] == pytest.approx(78.91 * (1.87510407 / 0.6) ** 4 / 246.74, rel=1e-8)
 
 
 def test_claim6_payload(quick_claims):

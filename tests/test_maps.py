@@ -45,13 +45,17 @@ def test_sampled_points_equal_single_point_analysis(small_axes):
 
 def test_slow_pi_pole_classified_stable():
     """The paper's gains have a real pole at about -k2/k1 = -0.0063 1/s next to modes at
-    1e4 rad/s; its value must match the exact spectrum (-0.00631858099, shearopt.exact)."""
+    1e4 rad/s; its value must match the exact spectrum of the PDE."""
+    from shearopt import exact_spectrum
+
     p = ArmParams.paper()
     ds = stability_map(
         p, k=[0.85], k1=[79.2], k2=[0.5], n_modes=16, executor="serial", progress=False
     )
+    exact = exact_spectrum(p, Gains(0.85, 79.2, 0.5), omega_max=600.0).abscissa
     assert bool(ds.stable.item())
-    assert float(ds.rate.item()) == pytest.approx(-0.00631858099, rel=1e-7)
+    assert float(ds.rate.item()) == pytest.approx(exact, rel=1e-7)
+    assert exact == pytest.approx(-0.5 / 79.2, rel=0.01)  # the PI pole near -k2/k1
 
 
 def test_extra_axes_and_bounds_flags():
