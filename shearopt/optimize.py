@@ -394,6 +394,8 @@ def optimize_gains(
     starts: int = 3,
     grid: int = 5,
     start_gains: Gains | None = None,
+    objective: str = "tip_settling",
+    constraints: DesignSpec | None = None,
 ) -> GainDesign:
     """Minimise the worst tip settling time (2 % band) over the scenarios.
 
@@ -418,6 +420,10 @@ def optimize_gains(
         Points per gain axis of the coarse global grid. [-]
     start_gains : Gains, optional
         An extra start (default the paper's set-point gains).
+    objective : {'tip_settling'}
+        What is minimised: the worst 2 % tip settling time over the scenarios.
+    constraints : DesignSpec, optional
+        The same as ``spec`` (either name may be used).
 
     Raises
     ------
@@ -425,6 +431,11 @@ def optimize_gains(
         When no start gives gains that meet every constraint in every scenario.
     """
     t0 = time.perf_counter()
+    if objective != "tip_settling":
+        raise ValueError(f"objective must be 'tip_settling', got {objective!r}")
+    if spec is not None and constraints is not None:
+        raise ValueError("give the constraints once: spec or constraints")
+    spec = spec or constraints
     base = DEFAULT_PARAMS if params is None else params
     spec = spec or DesignSpec(voltage_limit=base.voltage_limit or 10.0)
     ref = as_reference(SetPoint(0.1) if reference is None else reference)

@@ -77,6 +77,29 @@ class Response:
     def to_json(self) -> str:
         return json.dumps(self.to_dict())
 
+    def to_dataset(self) -> Any:
+        """The signals as an xarray Dataset on ``t`` (units in attrs)."""
+        import xarray as xr
+
+        units = {
+            "x": "m",
+            "tip": "m",
+            "deflection": "m",
+            "shear": "m^-2",
+            "voltage": "V",
+            "cart_velocity": "m s^-1",
+            "xd": "m",
+        }
+        ds = xr.Dataset({n: ("t", getattr(self, n)) for n in units}, coords={"t": self.t})
+        for n, u in units.items():
+            ds[n].attrs["units"] = u
+        ds["t"].attrs["units"] = "s"
+        ds.attrs["info"] = json.dumps(self.info, default=str)
+        return ds
+
+    def to_netcdf(self, path: Any) -> None:
+        self.to_dataset().to_netcdf(path)
+
     def plot(self, signal: str = "tip", ax: Any = None, **kw: Any) -> Any:
         from .plotting import plot_responses
 

@@ -174,3 +174,16 @@ def test_bad_input(paper, paper_gains, kw, word):
     args = {"t_final": 1.0, **kw}
     with pytest.raises(ValueError, match=word):
         simulate(paper, paper_gains, n_modes=2, **args)
+
+
+def test_response_export(tmp_path, paper, paper_gains):
+    import json
+
+    import xarray as xr
+
+    r = simulate(paper, paper_gains, SetPoint(0.1), 0.2, n_modes=2)
+    r.to_netcdf(tmp_path / "r.nc")
+    back = xr.load_dataset(tmp_path / "r.nc")
+    np.testing.assert_array_equal(back.tip.values, r.tip)
+    assert back.tip.attrs["units"] == "m"
+    assert json.loads(r.to_json())["t"][-1] == pytest.approx(0.2)
