@@ -394,10 +394,9 @@ class FEMModel:
         shear = z @ sig_z + u @ sig_u
         defl = z @ rows["tip_deflection"]
         acc = z @ rows["acc"][0] + u @ rows["acc"][1]
-        # voltage V = (c^-1) x_t for the ideal servo, else from the law
+        # the voltage the law commands
         c = p.servo_gain
         k = gains.k
-        x_t = zdot[:, 0]
         volt = xd_t / c - gains.k1 * (z[:, 0] - xd) - gains.k2 * z[:, 1] - k * shear
         # energy (13) for y = w'': 1/2 int (w_t'')^2 + alpha/2 int (w'''')^2, with
         # alpha w'''' = -(w_tt + x_tt) from the PDE
@@ -413,7 +412,6 @@ class FEMModel:
         shear_pt_dot = wt @ a_s + wtt @ b_s
         # the x_tt feedthrough's derivative, by differences of the smooth cart acceleration
         shear_pt_dot = shear_pt_dot + g_s * np.gradient(acc, t)
-        del x_t
         return FEMResponse(
             t, z[:, 0], z[:, 0] + defl, defl, shear, volt, energy, acc * shear_pt_dot
         )
