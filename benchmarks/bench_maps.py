@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from shearopt import ArmParams
-from shearopt.maps import MapConfig, _affine, stability_map
+from shearopt.maps import MapConfig, _gain_polynomial, stability_map
 
 
 def _best(fn, repeat: int = 3) -> float:
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
         )
     )
     # (a) the floor: eigvals alone on a prebuilt stack of the same matrices
-    m0, mg, mq, _ = _affine(MapConfig(p, n_modes, True, None, False))
+    m0, mg, mq, _ = _gain_polynomial(MapConfig(p, n_modes, True, None, False))
     G = np.stack(np.meshgrid(k, k1, k2, indexing="ij"), -1).reshape(-1, 3)
     mats = m0[None] + np.einsum("pi,ijk->pjk", G, mg) + np.einsum("pi,pj,ijkl->pkl", G, G, mq)
     t_floor = _best(lambda: np.linalg.eigvals(mats))

@@ -2,8 +2,9 @@
 
 :func:`stability_map` evaluates the modal model (or its exact ZOH sampled-data
 loop) on a grid, in chunks, each chunk one batched ``numpy.linalg.eigvals``
-call on a stack of closed-loop matrices built from the affine form
-A(gains) = A0 + k Ak + k1 Ak1 + k2 Ak2. Chunks run on any
+call on a stack of closed-loop matrices built from the gain polynomial
+A(g) = A0 + sum g_i A1_i + sum g_i g_j A2_ij (affine for a sampled or lagged loop,
+quadratic for the continuous ideal servo). Chunks run on any
 ``concurrent.futures.Executor`` (local processes by default; a dask
 ``Client.get_executor()`` works the same) and can be kept in a zarr store so
 that an interrupted sweep resumes where it stopped.
@@ -57,7 +58,9 @@ class MapConfig:
 
 
 @lru_cache(maxsize=32)
-def _affine(cfg: MapConfig) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]:
+def _gain_polynomial(
+    cfg: MapConfig,
+) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]:
     """(M0, M1, M2, scale): A(g) = M0 + sum g_i M1[i] + sum g_i g_j M2[i, j] (scaled), and
     the diagonal similarity scaling."""
     p = cfg.params.replace(voltage_limit=None)
@@ -109,7 +112,7 @@ def _eig_summary(ev: NDArray[Any], sample_time: float | None) -> tuple[NDArray[A
 
 def _compute_chunk(cfg: MapConfig, gains: NDArray[Any]) -> dict[str, NDArray[Any]]:
     """Evaluate one chunk: gains has shape (n_pts, 3)."""
-    m0, mg, mq, _ = _affine(cfg)
+    m0, mg, mq, _ = _gain_polynomial(cfg)
     n = m0.shape[0]
     # matmul (BLAS) rather than einsum: A = M0 + G M1 + (G x G) M2, flattened.
     flat = gains @ mg.reshape(3, n * n)

@@ -211,14 +211,7 @@ def design_metrics(
     cart_settle = (
         float(r.t[cart_out[-1] + 1]) if cart_out.size and cart_out[-1] + 1 < r.t.size else 0.0
     )
-    if plant is None:
-        rho = sampled_loop(params, sample_time, n_modes).spectral_radius(gains)
-    else:
-        a, b = plant.transition(sample_time)
-        a = a.copy()
-        a[1, 0] += sample_time
-        k_row = -gains.k1 * plant.Cy[0] - gains.k2 * plant.Cy[1] - gains.k * plant.Cy[2]
-        rho = float(np.abs(np.linalg.eigvals(a + np.outer(b, k_row))).max())
+    rho = sampled_loop(params, sample_time, n_modes, plant=plant).spectral_radius(gains)
     return {
         "tip_settling_s": settle,
         "cart_settling_s": cart_settle,

@@ -229,8 +229,9 @@ def sampled_loop(
     residual: bool = True,
     delay: bool = False,
     model: ModalModel | None = None,
+    plant: HeldPlant | None = None,
 ) -> SampledLoop:
-    """Build the exact sampled-data loop of the modal model.
+    """Build the exact sampled-data loop of the modal model (or of any held plant).
 
     Parameters
     ----------
@@ -246,11 +247,13 @@ def sampled_loop(
         One-sample computation delay. [-]
     model : ModalModel, optional
         Reuse a built model with the same params (voltage_limit=None).
+    plant : HeldPlant, optional
+        Close the loop around this plant instead (e.g. ``shearopt.fem.fem_held_plant``).
     """
     T = params.sample_time if sample_time is None else sample_time
     if isinstance(T, bool) or not np.isfinite(T) or T <= 0:
         raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
-    hp = held_plant(params, n_modes, residual, model)
+    hp = plant if plant is not None else held_plant(params, n_modes, residual, model)
     Ad, Bd = hp.transition(float(T))
     Ad = Ad.copy()
     Ad[1, 0] += T  # the controller's running sum I <- I + T x (before the update of x)

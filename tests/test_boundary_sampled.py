@@ -106,14 +106,10 @@ def test_critical_gain_converged_and_damping_needed(paper):
     # the independent discretization (Hermite FEM in the same 8 ms loop) has the same k*
     from shearopt.fem import FEMModel, fem_held_plant
 
-    hp = fem_held_plant(FEMModel(p, 32))
-    a, b = hp.transition(0.008)
-    a = a.copy()
-    a[1, 0] += 0.008
+    fem_loop = sampled_loop(p, 0.008, plant=fem_held_plant(FEMModel(p, 32)))
 
     def rho(k):
-        row = -79.2 * hp.Cy[0] - 0.5 * hp.Cy[1] - k * hp.Cy[2]
-        return np.abs(np.linalg.eigvals(a + np.outer(b, row))).max()
+        return fem_loop.spectral_radius(Gains(k, 79.2, 0.5))
 
     assert rho(0.995 * k32) < 1 < rho(1.005 * k32)
 
