@@ -23,8 +23,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .exact import _F_scaled, _Loop
 from .params import ArmParams, Gains
+from .spectrum.characteristic import F_scaled as _F_scaled
+from .spectrum.characteristic import Loop as _Loop
 
 __all__ = ["stability_boundary", "Boundary"]
 

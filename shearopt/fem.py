@@ -39,6 +39,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg
 from numpy.typing import NDArray
 
+from .model import modal_damping
 from .params import ArmParams, Gains
 
 __all__ = ["FEMModel", "FEMResponse", "fem_held_plant"]
@@ -127,6 +128,11 @@ class FEMModel:
             raise ValueError(f"n_elements must be an integer >= 1 [-], got {n_elements!r}")
         if params.controller == "shear_rate":
             raise ValueError("FEMModel: controller='shear_rate' is not discretized; use ModalModel")
+        if params.input_delay > 0:
+            raise ValueError(
+                "FEMModel: input_delay must be 0 [s] (the continuous FEM loop has no delay; "
+                "use exact_spectrum, ModalModel or the sampled loop)"
+            )
         self.params = params
         self.n_elements = int(n_elements)
         p = params
@@ -212,8 +218,14 @@ class FEMModel:
 
     def sensors(self) -> dict[str, tuple[NDArray[Any], NDArray[Any], float]]:
         """Sensor readings in the mesh's modal coordinates eta (w = Phi eta):
-        (a, b, gamma) with signal = a.eta + b.eta_t + gamma x_tt, for 'shear'
-        (w'''(0)), 'strain' (w''(0)), 'gauges' ((w''(eps) - w''(0))/eps) and 'tip' (w(l))."""
+        (a, b, gamma) with signal = a.eta + b.eta_t + gamma r(t), for 'shear'
+        (the root shear), 'strain' (the root strain), 'gauges' (their difference over
+        eps) and 'tip' (w(l)).
+
+        r is the rigid load x_tt + d x_t (d: viscous damping), filtered by
+        1 / (1 + eta s) with Kelvin-Voigt damping: the reaction a rigid test function
+        reads is the internal force alpha (1 + eta d/dt) (shear or moment), while the
+        gauges measure the geometric strain."""
         alpha = self.params.alpha
         om, phi = self.structural_modes()
         pf = phi.T @ self.f  # participation of the cart acceleration
@@ -221,9 +233,10 @@ class FEMModel:
         def from_test(
             g: NDArray[Any], big: float, sign: float
         ) -> tuple[NDArray[Any], NDArray[Any], float]:
-            # The elastic reading: sign * alpha s = g . (w_tt + D w_t) + big x_tt (the balance
-            # of inertia and damping forces beyond the station), with w_tt + D w_t =
-            # Phi (eta_tt + 2 z om eta_t) = Phi (-om^2 eta - pf x_tt): no eta_t term.
+            # Reaction: sign * alpha (1 + eta d/dt) s = g.(w_tt + D' w_t) + big r, D' the
+            # mass-proportional and modal damping (a rigid test function sees no
+            # stiffness-proportional force); in modal terms w_tt + D' w_t =
+            # Phi(-om^2 (1 + eta d/dt) eta - pf r): the modal part passes unfiltered.
             pg = phi.T @ g
             return (
                 sign * (-pg * om**2) / alpha,
@@ -243,74 +256,104 @@ class FEMModel:
         self._pf = pf
         return out
 
-    def closed_loop(self, gains: Gains) -> tuple[NDArray[Any], NDArray[Any], dict[str, Any]]:
-        """Dense (A, B) of the closed loop with state [x, I, (v), eta, eta_t] (eta: the
-        mesh's modal coordinates) and input [xd, xd_t, xd_tt], and the output rows. [SI]"""
+    def _signal_key(self) -> str:
         p = self.params
+        if p.controller == "strain":
+            return "strain"
+        return "shear" if p.sensor == "point" else "gauges"
+
+    def closed_loop(self, gains: Gains) -> tuple[NDArray[Any], NDArray[Any], dict[str, Any]]:
+        """Dense (A, B) of the closed loop and the output rows. [SI]
+
+        State [x, I, (v), eta, eta_t, (z)]: eta the mesh's modal coordinates; v the
+        cart velocity, a state for a lagged or torque drive, and for the ideal servo
+        when the sensor's rigid feedthrough closes an algebraic loop (solved exactly:
+        an effective lag c k gamma); z the Kelvin-Voigt filter of the rigid load.
+        Input [xd, xd_t, xd_tt]. Every quantity is an affine row (state, input)."""
+        p = self.params
+        gains = Gains.of(gains)
         c, k, k1, k2 = p.servo_gain, gains.k, gains.k1, gains.k2
         sens = self.sensors()
-        key = (
-            "strain" if p.controller == "strain" else ("shear" if p.sensor == "point" else "gauges")
-        )
-        a, b, gam = sens[key]
+        a_s, b_s, gam = sens[self._signal_key()]
         om, _ = self.structural_modes()
         pf = self._pf
         n = om.size
-        tau = p.motor_lag
-        tau_eff = tau + c * k * gam
-        has_v = not (p.ideal_servo and k * gam == 0)
+        bdamp = modal_damping(p, om)
+        d, eta = p.viscous_damping, p.kelvin_voigt
+        filt = eta > 0 and gam != 0
+        has_v = not p.ideal_servo or (k * gam != 0 and not filt)
         off = 3 if has_v else 2
-        nz = off + 2 * n
+        nz = off + 2 * n + (1 if filt else 0)
+        iw, iv = slice(off, off + n), slice(off + n, off + 2 * n)
+        iz = nz - 1
+
+        def row(z: Any = (), u: Any = (0.0, 0.0, 0.0)) -> list[Any]:
+            rz = np.zeros(nz)
+            for key, val in z:
+                rz[key] = val
+            return [rz, np.asarray(u, dtype=float)]
+
+        def lin(*terms: tuple[float, list[Any]]) -> list[Any]:
+            return [sum(cf * t[0] for cf, t in terms), sum(cf * t[1] for cf, t in terms)]
+
+        X = row([(0, 1.0)])
+        Z = row([(iz, 1.0)])
+        eta_w, eta_t = row([(iw, a_s)]), row([(iv, a_s)])  # a_s . eta and a_s . eta_t
+        V0 = row([(0, -k1), (1, -k2)], (k1, 1.0 / c, 0.0))  # xd_t / c - k1 (x - xd) - k2 I
+        sig_known = lin((1.0, eta_w), (gam, Z)) if filt else eta_w
+        if has_v:
+            xt = row([(2, 1.0)])
+            vel = 1.0 if p.motor == "velocity" else 0.0
+            tau = p.motor_lag
+            if filt or gam == 0:
+                tau_eff = tau
+                rhs = lin((c, V0), (-c * k, sig_known), (-vel, xt))
+            else:  # sigma = sig_known + gam (a + d v): solve for a
+                tau_eff = tau + c * k * gam
+                rhs = lin((c, V0), (-c * k, sig_known), (-c * k * gam * d, xt), (-vel, xt))
+            acc = lin((1.0 / tau_eff, rhs))
+        else:
+            tau_eff = 0.0
+            xt = lin((c, V0), (-c * k, sig_known))
+            # d V0 / dt = xd_tt / c - k1 (x_t - xd_t) - k2 (x - xd)
+            dv0 = lin((-k1, xt), (-k2, X), (1.0, row((), (k2, k1, 1.0 / c))))
+            if filt:
+                # a (1 + q) = c dV0 - c k a_s.eta_t - q (d x_t - z), q = c k gam / eta
+                q = c * k * gam / eta
+                rhs = lin((c, dv0), (-c * k, eta_t), (-q * d, xt), (q, Z))
+                acc = lin((1.0 / (1.0 + q), rhs))
+            else:
+                acc = lin((c, dv0), (-c * k, eta_t))
+        load = lin((1.0, acc), (d, xt))  # x_tt + d x_t
         A = np.zeros((nz, nz))
         B = np.zeros((nz, 3))
-        iw, iv = slice(off, off + n), slice(off + n, off + 2 * n)
-        acc_z = np.zeros(nz)
-        acc_u = np.zeros(3)
+        A[0], B[0] = xt
+        A[1, 0], B[1, 0] = 1.0, -1.0
         if has_v:
-            # (tau + c k gamma) x_tt = c (V0 - k s0) - [v for the velocity drive]
-            acc_z[0] = -c * k1
-            acc_z[1] = -c * k2
-            acc_z[iw] = -c * k * a
-            acc_z[iv] = -c * k * b
-            acc_u[:] = [c * k1, 1.0, 0.0]  # c (xd_t / c + k1 xd)
-            if p.motor == "velocity":
-                acc_z[2] -= 1.0
-            acc_z /= tau_eff
-            acc_u /= tau_eff
-            A[0, 2] = 1.0
-            A[2] = acc_z
-            B[2] = acc_u
-        else:
-            # ideal servo, no shear term: x_t = c V0, x_tt = c dV0/dt
-            #   = xd_tt + (c^2 k1^2 - c k2) x + c^2 k1 k2 I + (c k2 - c^2 k1^2) xd
-            A[0, 0], A[0, 1] = -c * k1, -c * k2
-            B[0] = [c * k1, 1.0, 0.0]
-            acc_z[0] = (c * k1) ** 2 - c * k2
-            acc_z[1] = c * c * k1 * k2
-            acc_u[:] = [c * k2 - (c * k1) ** 2, 0.0, 1.0]
-        A[1, 0] = 1.0
-        B[1, 0] = -1.0
+            A[2], B[2] = acc
         A[iw, iv] = np.eye(n)
         A[iv, iw] = -np.diag(om**2)
-        A[iv, iv] = -np.diag(2 * p.damping_ratio * om)
-        A[iv] -= np.outer(pf, acc_z)
-        B[iv] -= np.outer(pf, acc_u)
-        sig_z = np.zeros(nz)
-        sig_z[iw], sig_z[iv] = a, b
-        sig_z += gam * acc_z
-        sig_u = gam * acc_u
+        A[iv, iv] = -np.diag(bdamp)
+        A[iv] -= np.outer(pf, load[0])
+        B[iv] -= np.outer(pf, load[1])
+        if filt:
+            A[iz], B[iz] = lin((1.0 / eta, load), (-1.0 / eta, Z))
+            sigma = sig_known
+        else:
+            sigma = lin((1.0, sig_known), (gam, load))
         tip_row = np.zeros(nz)
         tip_row[iw] = sens["tip"][0]
         out = {
-            "sensor": (sig_z, sig_u),
+            "sensor": (sigma[0], sigma[1]),
             "tip_deflection": tip_row,
             "has_v": has_v,
+            "filter": filt,
             "w": iw,
             "wt": iv,
-            "acc": (acc_z, acc_u),
+            "acc": (acc[0], acc[1]),
             "point_shear": sens["shear"],
             "tau_eff": tau_eff,
-            "s0": (a, b),
+            "s0": (a_s, b_s),
         }
         return A, B, out
 
@@ -318,6 +361,58 @@ class FEMModel:
         """Closed-loop eigenvalues. [s^-1]"""
         A, _, _ = self.closed_loop(gains)
         return np.linalg.eigvals(A)
+
+    def loop_function(self, s: Any, gains: Gains) -> NDArray[Any]:
+        """D(s) = Pd(s) + c ((k1 s + k2) + k s Z(s)) of the FEM loop, Z the mesh's signal
+        response to the cart (as ``ModalModel.loop_function``). [as Pd]"""
+        p = self.params
+        gains = Gains.of(gains)
+        s = np.asarray(s, dtype=complex)
+        a_s, _b, gam = self.sensors()[self._signal_key()]
+        om, _ = self.structural_modes()
+        bdamp = modal_damping(p, om)
+        ss = s[..., None]
+        rigid = s * s + p.viscous_damping * s
+        z = -np.sum(a_s * self._pf / (ss * ss + bdamp * ss + om**2), -1) * rigid
+        z = z + gam * rigid / (1.0 + p.kelvin_voigt * s)
+        if p.drive == "ideal":
+            pd = s * s
+        elif p.drive == "lag":
+            pd = (p.motor_lag * s + 1.0) * s * s
+        else:
+            pd = p.motor_lag * s**3
+        c = p.servo_gain
+        return np.asarray(pd + c * ((gains.k1 * s + gains.k2) + gains.k * s * z))
+
+    def second_resolution(self) -> FEMModel:
+        """The same arm on a mesh with twice the elements (built once, cached)."""
+        if getattr(self, "_second", None) is None:
+            self._second = FEMModel(self.params, 2 * self.n_elements)
+        return self._second
+
+    def spectrum(self, gains: Gains, drift_tol: float = 1e-6) -> Any:
+        """The closed-loop eigenvalues as a :class:`~shearopt.Spectrum` (method 'fem'):
+        resolved when the mesh with twice the elements reproduces them to ``drift_tol``
+        relative (the top mesh modes are discretization artefacts and are not); slow
+        roots refined on :meth:`loop_function`; the PDE's law of the high modes as the
+        tail."""
+        from .spectrum.discrete import discrete_spectrum, pde_tail
+
+        gains = Gains.of(gains)
+        fine = self.second_resolution()
+        om, _ = self.structural_modes()
+        tail = pde_tail(self.params, gains, max(3, self.n_elements // 4))
+        return discrete_spectrum(
+            self.eigenvalues(gains),
+            fine.eigenvalues(gains),
+            "fem",
+            lambda x: self.loop_function(x, gains),
+            lambda x: fine.loop_function(x, gains),
+            0.5 * float(om[0]),
+            tail,
+            drift_tol,
+            {"n_elements": self.n_elements, "second_n_elements": fine.n_elements},
+        )
 
     def smooth_initial(self, tip_deflection: float = 0.01) -> NDArray[Any]:
         """A smooth, compatible initial deflection: the mesh's static response to the
@@ -372,9 +467,12 @@ class FEMModel:
         z = np.zeros((nt, nz))
         if not rows["has_v"]:
             # ideal servo without shear term: the velocity step at t = 0+ kicks the arm
+            # (and the Kelvin-Voigt filter of the rigid load)
             c = p.servo_gain
             v0 = u[0, 1] / c + gains.k1 * u[0, 0]
             z[0, rows["wt"]] = -self._pf * c * v0
+            if rows["filter"]:
+                z[0, -1] = c * v0 / p.kelvin_voigt
         if w0 is not None:
             w0 = np.asarray(w0, dtype=float)
             if w0.shape != (self.n_dof,) or not np.all(np.isfinite(w0)):
@@ -420,10 +518,11 @@ class FEMModel:
 def fem_held_plant(fem: FEMModel) -> Any:
     """The FEM arm with the ideal velocity servo as a sampled-data plant
     (:class:`shearopt.sampled.HeldPlant`), in the mesh's modal coordinates: between
-    samples the cart velocity is held (x_tt = 0, so the sensors read a . eta with no
-    acceleration term); at a sample it jumps to c V and the arm gets the impulse
-    eta_t -> eta_t - Phi^T f (c V - v). Lets :func:`shearopt.simulate.simulate`
-    re-run a digital design on the independent discretization."""
+    samples the cart velocity is held (x_tt = 0: the sensors read a . eta plus the
+    drag term gamma d v); at a sample it jumps to c V and the arm gets the impulse
+    eta_t -> eta_t - Phi^T f (c V - v) (and the Kelvin-Voigt filter of the rigid load
+    z -> z + (c V - v) / eta). Lets :func:`shearopt.simulate.simulate` re-run a
+    digital design on the independent discretization."""
     from .sampled import HeldPlant
 
     p = fem.params
@@ -435,13 +534,18 @@ def fem_held_plant(fem: FEMModel) -> Any:
     om, _ = fem.structural_modes()
     pf = fem._pf
     n = om.size
-    nz = 3 + 2 * n
+    key = fem._signal_key()
+    gam = sens[key][2]
+    d, eta = p.viscous_damping, p.kelvin_voigt
+    filt = eta > 0 and gam != 0
+    nz = 3 + 2 * n + (1 if filt else 0)
     iw, iv = slice(3, 3 + n), slice(3 + n, 3 + 2 * n)
     F = np.zeros((nz, nz))
     F[0, 2] = 1.0
     F[iw, iv] = np.eye(n)
     F[iv, iw] = -np.diag(om**2)
-    F[iv, iv] = -np.diag(2 * p.damping_ratio * om)
+    F[iv, iv] = -np.diag(modal_damping(p, om))
+    F[iv, 2] = -pf * d  # the drag of the held cart velocity
     H = np.zeros(nz)
     J = np.eye(nz)
     J[2, 2] = 0.0
@@ -449,10 +553,17 @@ def fem_held_plant(fem: FEMModel) -> Any:
     Jv = np.zeros(nz)
     Jv[2] = p.servo_gain
     Jv[iv] = -pf * p.servo_gain
-    key = "strain" if p.controller == "strain" else ("shear" if p.sensor == "point" else "gauges")
     Cy = np.zeros((3, nz))
     Cy[0, 0], Cy[1, 1] = 1.0, 1.0
     Cy[2, iw] = sens[key][0]
+    if filt:
+        F[-1, 2] = d / eta
+        F[-1, -1] = -1.0 / eta
+        J[-1, 2] = -1.0 / eta
+        Jv[-1] = p.servo_gain / eta
+        Cy[2, -1] = gam
+    else:
+        Cy[2, 2] = gam * d
     cout = {}
     for name, k in (("deflection", "tip"), ("shear", key), ("root_strain", "strain")):
         r = np.zeros(nz)
@@ -462,4 +573,6 @@ def fem_held_plant(fem: FEMModel) -> Any:
     tip[0] = 1.0
     cout["tip"] = tip
     names = ("x", "I", "v", *[f"eta{i + 1}" for i in range(n)], *[f"deta{i + 1}" for i in range(n)])
+    if filt:
+        names = (*names, "z")
     return HeldPlant(F, H, J, Jv, Cy, cout, names, p.servo_gain, True)

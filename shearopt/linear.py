@@ -27,10 +27,32 @@ class LinearModel:
     input_names: tuple[str, ...]
     output_names: tuple[str, ...]
     units: dict[str, str] = field(default_factory=dict, repr=False)
+    origin: Any = field(default=None, repr=False, compare=False)
+    """(model, gains) this linearization came from (``ModalModel.linearize``), which
+    lets :meth:`spectrum` compute a second resolution; None for a user's system."""
 
     @property
     def n_states(self) -> int:
         return int(self.A.shape[0])
+
+    def spectrum(self, drift_tol: float | None = None) -> Any:
+        """The eigenvalues as a :class:`~shearopt.Spectrum`.
+
+        From ``ModalModel.linearize``: resolved by a second modal resolution (2N
+        modes), slow roots refined, the PDE's high-mode law as the tail (see
+        :mod:`shearopt.spectrum.discrete`). For a system built by hand: method
+        'linear', every finite eigenvalue resolved (the system is finite), no tail.
+        """
+        if self.origin is not None:
+            model, gains = self.origin
+            kw = {} if drift_tol is None else {"drift_tol": drift_tol}
+            return model.spectrum(gains, **kw)
+        from .spectrum.result import Spectrum
+
+        ev = self.eigenvalues()
+        # backward-error bound of the dense solver: eps ||A|| (balanced)
+        unc = np.full(ev.shape, 1e-15 * float(np.abs(self.A).max(initial=0.0)))
+        return Spectrum(ev, np.isfinite(ev), "linear", unc, info={"n_states": self.n_states})
 
     def eigenvalues(self) -> NDArray[Any]:
         """Eigenvalues of A, sorted by imaginary part then real part. [s^-1]"""

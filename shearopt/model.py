@@ -47,7 +47,7 @@ from .linear import LinearModel
 from .modes import ModeSet, cantilever_modes, static_deflection
 from .params import ArmParams, Gains
 
-__all__ = ["ModalModel", "OUTPUT_UNITS"]
+__all__ = ["ModalModel", "OUTPUT_UNITS", "modal_damping"]
 
 OUTPUT_UNITS = {
     "x": "m",
@@ -61,6 +61,16 @@ OUTPUT_UNITS = {
     "cart_acceleration": "m s^-2",
 }
 INPUT_NAMES = ("xd", "xd_t", "xd_tt")
+
+
+def modal_damping(params: ArmParams, omega: NDArray[Any]) -> NDArray[Any]:
+    """Coefficient b_n of q_n' in q_n'' + b_n q_n' + omega_n^2 q_n = -gamma_n (x_tt + d x_t):
+    2 zeta omega_n (modal) + d (viscous, mass-proportional) + eta omega_n^2
+    (Kelvin-Voigt, stiffness-proportional). [s^-1]"""
+    om = np.asarray(omega, dtype=float)
+    return np.asarray(
+        2.0 * params.damping_ratio * om + params.viscous_damping + params.kelvin_voigt * om**2
+    )
 
 
 @dataclass(frozen=True)
@@ -173,7 +183,8 @@ class ModalModel:
         dq = z[off + m : off + 2 * m]
         om = ca.DM(cf.omega)
         gam = ca.DM(cf.gamma)
-        zeta = p.damping_ratio
+        damp = ca.DM(modal_damping(p, cf.omega))
+        drag = p.viscous_damping
         e = x - xd
         if p.controller == "shear":
             sig, dsig_dq = ca.dot(ca.DM(cf.sensor), q), cf.sensor
@@ -202,7 +213,9 @@ class ModalModel:
             else:
                 acc = c * volt / p.motor_lag
             head = [x_t, e, acc]
-        ddq = -(om**2) * q - 2 * zeta * om * dq - gam * acc
+        # viscous drag acts on the absolute velocity: the cart drives every mode by
+        # x_tt + d x_t (and the drag of w itself is in ``damp``)
+        ddq = -(om**2) * q - damp * dq - gam * (acc + drag * x_t)
         zdot = ca.vertcat(*head, dq, ddq)
         defl = ca.dot(ca.DM(cf.tip), q)
         sensed = ca.dot(ca.DM(cf.sensor), q)
@@ -269,7 +282,17 @@ class ModalModel:
         z, u = self._point(x0, u0)
         a, b, c, d = (np.array(mat, dtype=float) for mat in self.jacobians(z, u, g))
         units = {"xd": "m", "xd_t": "m s^-1", "xd_tt": "m s^-2", **OUTPUT_UNITS}
-        return LinearModel(a, b, c, d, self.state_names, self.input_names, self.output_names, units)
+        return LinearModel(
+            a,
+            b,
+            c,
+            d,
+            self.state_names,
+            self.input_names,
+            self.output_names,
+            units,
+            origin=(self, Gains(*map(float, g))),
+        )
 
     def gain_polynomial(self) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
         """(A0, A1, A2) with A(g) = A0 + sum_i g_i A1[i] + sum_ij g_i g_j A2[i, j], g = (k, k1, k2).
@@ -308,3 +331,75 @@ class ModalModel:
     def eigenvalues(self, gains: Gains | NDArray[Any] | list[float]) -> NDArray[Any]:
         """Closed-loop eigenvalues at the origin. [s^-1]"""
         return self.linearize(gains).eigenvalues()
+
+    def second_resolution(self) -> ModalModel:
+        """The same model with 2N modes (built once, cached), for drift-ratio checks."""
+        if getattr(self, "_second", None) is None:
+            self._second = ModalModel(self.params, 2 * self.n_modes, residual=self.residual)
+        return self._second
+
+    def spectrum(self, gains: Gains | NDArray[Any] | list[float], drift_tol: float = 1e-6) -> Any:
+        """The closed-loop eigenvalues as a :class:`~shearopt.Spectrum` (method 'modal'):
+        a value is resolved when the 2N-mode model reproduces it to ``drift_tol``
+        relative; slow roots are refined on :meth:`loop_function`; ``decay_rate`` uses
+        the PDE's law of the high modes. The linearization is about the origin
+        (saturation inactive)."""
+        from .spectrum.discrete import discrete_spectrum, pde_tail
+
+        if self.params.input_delay > 0:
+            from .delay import modal_delay_spectrum
+
+            return modal_delay_spectrum(self, Gains.of(gains), drift_tol=drift_tol)
+        g = Gains(*map(float, self._gain_vector(gains)))
+        fine = self.second_resolution()
+        v = np.linalg.eigvals(self._jac_a(g))
+        w = np.linalg.eigvals(fine._jac_a(g))
+        slow = 0.5 * float(self.modes.omega[0])
+        tail = pde_tail(self.params, g, max(3, self.n_modes // 2))
+        return discrete_spectrum(
+            v,
+            w,
+            "modal",
+            lambda s: self.loop_function(s, g),
+            lambda s: fine.loop_function(s, g),
+            slow,
+            tail,
+            drift_tol,
+            {"n_modes": self.n_modes, "second_n_modes": fine.n_modes, "residual": self.residual},
+        )
+
+    def _jac_a(self, g: Gains) -> NDArray[Any]:
+        z = np.zeros(self.n_states)
+        return np.array(self.jacobians(z, np.zeros(3), np.array(g.as_array()))[0], dtype=float)
+
+    def signal_row(self) -> NDArray[Any]:
+        """Coefficients of the controller's signal on the modal coordinates (for the shear
+        rate: on their velocities). [SI]"""
+        cf = self.coef
+        return cf.strain if self.params.controller == "strain" else cf.sensor
+
+    def loop_function(self, s: Any, gains: Gains | NDArray[Any] | list[float]) -> NDArray[Any]:
+        """D_N(s) = Pd(s) + c e^{-s tau_d} ((k1 s + k2) + k s G~(s) Z_N(s)): the
+        characteristic function of the modal loop divided by the modal denominators,
+        Z_N(s) = -sum_n c_n gamma_n (s^2 + d s) / (s^2 + b_n s + omega_n^2) the modal
+        signal response to the cart (G~ = s for the shear rate, else 1). Its zeros are
+        the eigenvalues; evaluated as a sum of well-scaled terms it gives the slow roots
+        to full precision (dense eigensolvers lose digits on matrices of norm 1e10).
+        [s^-2 or s^-3 (as Pd)]"""
+        g = self._gain_vector(gains)
+        p, cf = self.params, self.coef
+        s = np.asarray(s, dtype=complex)
+        om, gam = cf.omega, cf.gamma
+        b = modal_damping(p, om)
+        row = self.signal_row()
+        ss = s[..., None]
+        z = -np.sum(row * gam * (ss * ss + p.viscous_damping * ss) / (ss * ss + b * ss + om**2), -1)
+        gs = s * s if p.controller == "shear_rate" else s
+        if p.drive == "ideal":
+            pd = s * s
+        elif p.drive == "lag":
+            pd = (p.motor_lag * s + 1.0) * s * s
+        else:
+            pd = p.motor_lag * s**3
+        e = p.servo_gain * (np.exp(-s * p.input_delay) if p.input_delay > 0 else 1.0)
+        return np.asarray(pd + e * ((g[1] * s + g[2]) + g[0] * gs * z))

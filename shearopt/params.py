@@ -15,13 +15,21 @@ law (15)/(19) is
 with ``s`` the sensed signal: the root shear w'''(t, 0) in SI units [m^-2]
 for the paper's controller, so that the effective velocity gain of (16) is
 ``servo_gain * k`` [m^3 s^-1].
+
+Damping models beside the paper's undamped arm: modal damping
+(``damping_ratio``, every mode of w gets the same ratio; no exact
+characteristic function), external viscous damping (``viscous_damping``,
+mass-proportional drag on the absolute velocity) and Kelvin-Voigt internal
+damping (``kelvin_voigt``); the last two have exact characteristic functions.
+``input_delay`` delays the whole voltage.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
+
+from . import _validate as check
 
 __all__ = ["ArmParams", "Gains", "PAPER_LAMBDA1"]
 
@@ -32,23 +40,28 @@ SENSORS = ("point", "gauges")
 CONTROLLERS = ("shear", "strain", "shear_rate")
 MOTORS = ("velocity", "torque")
 
-
-def _check_positive(name: str, value: float, unit: str, allow_zero: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a real number [{unit}], got {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite [{unit}], got {value!r}")
-    if allow_zero and value < 0:
-        raise ValueError(f"{name} must be >= 0 [{unit}], got {value!r}")
-    if not allow_zero and value <= 0:
-        raise ValueError(f"{name} must be > 0 [{unit}], got {value!r}")
+#: name -> (unit, range keywords of shearopt._validate.real)
+_FIELDS: dict[str, tuple[str, dict[str, object]]] = {
+    "alpha": ("N m^3 kg^-1", {"lo": 0.0, "lo_open": True}),
+    "length": ("m", {"lo": 0.0, "lo_open": True}),
+    "servo_gain": ("m s^-1 V^-1", {"lo": 0.0, "lo_open": True}),
+    "gauge_spacing": ("m", {"lo": 0.0, "lo_open": True}),
+    "sample_time": ("s", {"lo": 0.0, "lo_open": True}),
+    "motor_lag": ("s", {"lo": 0.0}),
+    "damping_ratio": ("-", {"lo": 0.0, "hi": 1.0, "hi_open": True}),
+    "payload_ratio": ("-", {"lo": 0.0}),
+    "viscous_damping": ("s^-1", {"lo": 0.0}),
+    "kelvin_voigt": ("s", {"lo": 0.0}),
+    "input_delay": ("s", {"lo": 0.0}),
+}
 
 
 @dataclass(frozen=True)
 class ArmParams:
     """The arm, its drive and its sensor; frozen, validated on creation.
 
-    Vary it with :func:`dataclasses.replace` (or :meth:`replace`).
+    Vary it with :func:`dataclasses.replace` (or :meth:`replace`). Numbers
+    may be Python or numpy scalars; they are stored as floats.
 
     Parameters
     ----------
@@ -86,12 +99,30 @@ class ArmParams:
         Time constant of the drive. 0 is the ideal servo. [s]
     damping_ratio : float
         Modal viscous damping ratio applied to every mode of the relative
-        deflection (0 is the paper's undamped arm). [-]
+        deflection (0 is the paper's undamped arm). It has no exact
+        characteristic function, so ``exact_spectrum`` refuses it. [-]
     payload_ratio : float
         Tip mass over beam mass, m_tip / (rho A l). [-]
     voltage_limit : float or None
         Saturation of the drive's reference voltage, |V| <= voltage_limit;
         None means no limit. [V]
+    viscous_damping : float
+        External, mass-proportional viscous damping d on the absolute velocity
+        of the arm and of the tip mass (air drag): u_tt + d u_t + alpha u'''' = 0
+        with u = w + x, and alpha u'''(l) = m (u_tt + d u_t)(l) at the tip.
+        Mode n gets the damping ratio d / (2 omega_n) and the cart drives it
+        through x_tt + d x_t. [s^-1]
+    kelvin_voigt : float
+        Internal (Kelvin-Voigt) damping eta: the bending moment is
+        alpha (1 + eta d/dt) u'' (the tip conditions carry the same factor).
+        Mode n gets the damping ratio eta omega_n / 2, and s = -1/eta is an
+        accumulation point of the spectrum. The gauges measure strain, so the
+        shear signal stays the geometric w'''. [s]
+    input_delay : float
+        Pure delay tau_d of the whole voltage: the drive receives V(t - tau_d).
+        In the continuous loop it enters the characteristic function as
+        e^{-s tau_d}; in the sampled loop it is the computation delay (any
+        fraction or multiple of the sampling period). [s]
 
     Examples
     --------
@@ -114,32 +145,25 @@ class ArmParams:
     damping_ratio: float = 0.0
     payload_ratio: float = 0.0
     voltage_limit: float | None = None
+    viscous_damping: float = 0.0
+    kelvin_voigt: float = 0.0
+    input_delay: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_positive("alpha", self.alpha, "N m^3 kg^-1")
-        _check_positive("length", self.length, "m")
-        _check_positive("servo_gain", self.servo_gain, "m s^-1 V^-1")
-        _check_positive("gauge_spacing", self.gauge_spacing, "m")
+        for name, (unit, rng) in _FIELDS.items():
+            # numpy scalars are welcome; plain floats are stored (hashable, JSON-able)
+            value = check.real(name, getattr(self, name), unit, **rng)  # type: ignore[arg-type]
+            object.__setattr__(self, name, value)
         if self.gauge_spacing >= self.length:
             raise ValueError(
                 f"gauge_spacing must be < length [m], got {self.gauge_spacing!r} >= {self.length!r}"
             )
-        _check_positive("sample_time", self.sample_time, "s")
-        _check_positive("motor_lag", self.motor_lag, "s", allow_zero=True)
-        _check_positive("damping_ratio", self.damping_ratio, "-", allow_zero=True)
-        if self.damping_ratio >= 1:
-            raise ValueError(f"damping_ratio must be < 1 [-], got {self.damping_ratio!r}")
-        _check_positive("payload_ratio", self.payload_ratio, "-", allow_zero=True)
         if self.voltage_limit is not None:
-            _check_positive("voltage_limit", self.voltage_limit, "V")
-        if self.sensor not in SENSORS:
-            raise ValueError(f"sensor must be one of {SENSORS} [-], got {self.sensor!r}")
-        if self.controller not in CONTROLLERS:
-            raise ValueError(
-                f"controller must be one of {CONTROLLERS} [-], got {self.controller!r}"
-            )
-        if self.motor not in MOTORS:
-            raise ValueError(f"motor must be one of {MOTORS} [-], got {self.motor!r}")
+            lim = check.real("voltage_limit", self.voltage_limit, "V", lo=0.0, lo_open=True)
+            object.__setattr__(self, "voltage_limit", lim)
+        check.choice("sensor", self.sensor, SENSORS)
+        check.choice("controller", self.controller, CONTROLLERS)
+        check.choice("motor", self.motor, MOTORS)
         if self.motor == "torque" and self.motor_lag == 0:
             raise ValueError("motor_lag must be > 0 [s] with motor='torque'")
         if self.controller == "shear_rate" and self.motor == "velocity" and self.motor_lag == 0:
@@ -168,8 +192,29 @@ class ArmParams:
         """True for the paper's ideal velocity servo x_t = c V."""
         return self.motor == "velocity" and self.motor_lag == 0
 
+    @property
+    def drive(self) -> str:
+        """'ideal' (x_t = c V), 'lag' (first-order velocity servo) or 'torque'."""
+        if self.motor == "torque":
+            return "torque"
+        return "ideal" if self.motor_lag == 0 else "lag"
+
+    @property
+    def damped(self) -> bool:
+        """Any damping model is on (modal, viscous or Kelvin-Voigt)."""
+        return self.damping_ratio > 0 or self.viscous_damping > 0 or self.kelvin_voigt > 0
+
     def to_dict(self) -> dict[str, object]:
         return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, object]) -> ArmParams:
+        """Inverse of :meth:`to_dict`; unknown keys are refused by name."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        extra = sorted(set(data) - names)
+        if extra:
+            raise ValueError(f"unknown ArmParams field(s): {', '.join(extra)}")
+        return cls(**data)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -199,11 +244,7 @@ class Gains:
 
     def __post_init__(self) -> None:
         for name, unit in (("k", "V m^2"), ("k1", "V m^-1"), ("k2", "V m^-1 s^-1")):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{name} must be a real number [{unit}], got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite [{unit}], got {value!r}")
+            object.__setattr__(self, name, check.real(name, getattr(self, name), unit))
 
     @classmethod
     def paper_set_point(cls) -> Gains:
@@ -214,6 +255,22 @@ class Gains:
     def paper_circle(cls) -> Gains:
         """The circle experiment's gains: k = 0.34, k1 = 79.2, k2 = 0.5."""
         return cls(k=0.34, k1=79.2, k2=0.5)
+
+    @classmethod
+    def of(cls, value: object) -> Gains:
+        """A Gains from a Gains, a mapping with k, k1, k2, or three numbers (k, k1, k2)."""
+        if isinstance(value, Gains):
+            return value
+        if isinstance(value, dict):
+            return cls(**value)
+        try:
+            k, k1, k2 = value  # type: ignore[misc]
+        except (TypeError, ValueError):
+            raise ValueError(
+                "gains must be a Gains or three numbers (k [V m^2], k1 [V/m], k2 [V/(m s)]), "
+                f"got {value!r}"
+            ) from None
+        return cls(k, k1, k2)
 
     def as_array(self) -> list[float]:
         return [float(self.k), float(self.k1), float(self.k2)]

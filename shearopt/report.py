@@ -93,7 +93,7 @@ def section_spectrum(out: Path, quick: bool) -> Section:
 
 def section_bounds(out: Path, quick: bool) -> Section:
     from .bounds import bounds_hold, paper_bounds
-    from .maps import MapConfig, _compute_chunk
+    from .maps import MapConfig, compute_chunk
     from .modes import first_eigenvalue
 
     p = ArmParams.paper()
@@ -134,7 +134,7 @@ def section_bounds(out: Path, quick: bool) -> Section:
     k1 = 10 ** rng.uniform(-4, 4, n)
     k2 = 10 ** rng.uniform(-3, 5, n)
     g = np.stack([k, k1, k2], 1)
-    st = _compute_chunk(MapConfig(p, 16, True, None, False), g)["stable"]
+    st = compute_chunk(MapConfig(p, 16, True, None, False), g)["stable"]
     lines = []
     for name, lam in (("computed", first_eigenvalue(p)), ("quoted", 246.74)):
         inside = bounds_hold(p, k, k1, k2, lam)

@@ -132,7 +132,7 @@ def claim3(quick: bool) -> Claim:
 def claim4(quick: bool) -> Claim:
     from .boundary import stability_boundary
     from .bounds import bounds_hold
-    from .maps import MapConfig, _compute_chunk
+    from .maps import MapConfig, compute_chunk
     from .modes import first_eigenvalue
 
     lam = first_eigenvalue(PAPER)
@@ -141,7 +141,7 @@ def claim4(quick: bool) -> Claim:
     k = 10 ** rng.uniform(-3, 1.7, n)
     k1 = 10 ** rng.uniform(-4, 4, n)
     k2 = 10 ** rng.uniform(-3, 5, n)
-    st = _compute_chunk(MapConfig(PAPER, 16, True, None, False), np.stack([k, k1, k2], 1))["stable"]
+    st = compute_chunk(MapConfig(PAPER, 16, True, None, False), np.stack([k, k1, k2], 1))["stable"]
     out = {}
     for name, l1 in (("computed", lam), ("quoted", PAPER_LAMBDA1)):
         inside = bounds_hold(PAPER, k, k1, k2, l1)

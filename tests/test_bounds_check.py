@@ -19,7 +19,7 @@ import pytest
 
 from shearopt import PAPER_LAMBDA1, ArmParams, Gains, exact_spectrum, first_eigenvalue, paper_bounds
 from shearopt.bounds import bounds_hold
-from shearopt.maps import MapConfig, _compute_chunk
+from shearopt.maps import MapConfig, compute_chunk
 
 K1_CAP = 1e4
 
@@ -44,7 +44,7 @@ def test_points_inside_bounds_are_stable(which, capsys):
     rng = np.random.default_rng(17 if which == "computed" else 18)
     g = _inside(p, lam1, 4000, rng)[:2000]
     assert g.shape[0] == 2000
-    out = _compute_chunk(MapConfig(p, 16, True, None, False), g)
+    out = compute_chunk(MapConfig(p, 16, True, None, False), g)
     unstable = g[~out["stable"]]
     assert unstable.size == 0, f"unstable points inside (17)-(18): {unstable[:5]}"
     # outside the bounds, but with k, k1, k2 > 0 in the same ranges
@@ -53,7 +53,7 @@ def test_points_inside_bounds_are_stable(which, capsys):
     k2 = 10 ** rng.uniform(-3, 5, 4000)
     outside = ~bounds_hold(p, k, k1, k2, lam1)
     go = np.stack([k, k1, k2], axis=1)[outside]
-    st = _compute_chunk(MapConfig(p, 16, True, None, False), go)["stable"]
+    st = compute_chunk(MapConfig(p, 16, True, None, False), go)["stable"]
     share = st.mean()
     # Oracle: the exact boundary for k, k2 > 0 is the line k1 = c l k2 k / alpha (see
     # test_boundary_sampled), so the stable share outside is the share above that line.

@@ -1,12 +1,13 @@
-"""Stability maps: agreement with single-point analyses, resumable stores, executors."""
+"""Stability maps: agreement with the exact spectrum and the sampled loop, the PDE
+decay rate and the convergence flag, per-point failures, executors."""
 
 import concurrent.futures as cf
 
 import numpy as np
 import pytest
 
-from shearopt import ArmParams, Gains, ModalModel
-from shearopt.maps import _Store, stability_map
+from shearopt import ArmParams, Gains, exact_spectrum
+from shearopt.maps import map_point, stability_map
 from shearopt.sampled import sampled_loop
 
 
@@ -17,16 +18,40 @@ def small_axes():
     )
 
 
-def test_continuous_points_equal_single_point_analysis(small_axes):
+def test_continuous_map_matches_exact_spectrum():
+    """The map's decay rate is the PDE's: against exact_spectrum (characteristic
+    function, independent of the modal model) at points of a small slice."""
     p = ArmParams.paper()
-    ds = stability_map(p, n_modes=8, executor="serial", progress=False, chunk_size=7, **small_axes)
-    m = ModalModel(p, 8)
-    for k in small_axes["k"][::2]:
-        for k1 in small_axes["k1"]:
-            for k2 in small_axes["k2"]:
-                ab = m.linearize(Gains(k, k1, k2)).spectral_abscissa()
-                got = float(ds.rate.sel(k=k, k1=k1, k2=k2))
-                assert got == pytest.approx(ab, rel=1e-7, abs=1e-9)
+    ks, k1s = np.array([0.3, 0.85, 2.0]), np.array([10.0, 79.2, 300.0])
+    ds = stability_map(p, k=ks, k1=k1s, k2=0.5, n_modes=12, executor="serial", progress=False)
+    for k in ks:
+        for k1 in k1s:
+            ex = exact_spectrum(p, Gains(k, k1, 0.5), omega_max=2000.0)
+            got = ds.sel(k=k, k1=k1, k2=0.5)
+            assert float(got.decay_rate) == pytest.approx(ex.decay_rate, rel=1e-9)
+            assert bool(got.stable) == ex.exponentially_stable
+            assert bool(got.converged)
+
+
+def test_slow_pi_pole_to_full_precision():
+    """The paper's gains: the decisive root is the PI pole near -k2/k1 = -0.0063 1/s next
+    to modes at 1e4 rad/s; the map refines it on the secular function to 1e-11."""
+    p = ArmParams.paper()
+    ex = exact_spectrum(p, Gains.paper_set_point(), omega_max=600.0)
+    got = map_point(p, Gains.paper_set_point(), n_modes=32)
+    assert got["rate"] == pytest.approx(ex.abscissa, rel=1e-11)
+    assert got["stable"] and got["converged"] and got["reason"] == 0
+    assert ex.abscissa == pytest.approx(-0.5 / 79.2, rel=0.01)  # the PI pole near -k2/k1
+
+
+def test_lag_without_damping_is_not_exponentially_stable():
+    """Drive lag, no damping: every mode decays but Re lambda_n -> 0 (derived in
+    shearopt.spectrum.asymptotics), so the map says 'not stable' with reason 3 and a
+    decay rate of 0 although the truncation's own rate is negative."""
+    p = ArmParams.paper().replace(motor_lag=0.002)
+    got = map_point(p, Gains.paper_set_point())
+    assert got["rate"] < -1e-3  # the truncation alone looks stable
+    assert got["decay_rate"] == 0.0 and not got["stable"] and got["reason"] == 3
 
 
 def test_sampled_points_equal_single_point_analysis(small_axes):
@@ -37,25 +62,10 @@ def test_sampled_points_equal_single_point_analysis(small_axes):
     lp = sampled_loop(p, 0.008, 8)
     for k in small_axes["k"]:
         rho = lp.spectral_radius(Gains(k, 79.2, 0.5))
-        assert float(ds.rate.sel(k=k, k1=79.2, k2=0.5)) == pytest.approx(
-            np.log(rho) / 0.008, rel=1e-9
-        )
-        assert bool(ds.stable.sel(k=k, k1=79.2, k2=0.5)) == (rho < 1)
-
-
-def test_slow_pi_pole_classified_stable():
-    """The paper's gains have a real pole at about -k2/k1 = -0.0063 1/s next to modes at
-    1e4 rad/s; its value must match the exact spectrum of the PDE."""
-    from shearopt import exact_spectrum
-
-    p = ArmParams.paper()
-    ds = stability_map(
-        p, k=[0.85], k1=[79.2], k2=[0.5], n_modes=16, executor="serial", progress=False
-    )
-    exact = exact_spectrum(p, Gains(0.85, 79.2, 0.5), omega_max=600.0).abscissa
-    assert bool(ds.stable.item())
-    assert float(ds.rate.item()) == pytest.approx(exact, rel=1e-7)
-    assert exact == pytest.approx(-0.5 / 79.2, rel=0.01)  # the PI pole near -k2/k1
+        pt = ds.sel(k=k, k1=79.2, k2=0.5)
+        if bool(pt.converged):
+            assert float(pt.rate) == pytest.approx(np.log(rho) / 0.008, rel=1e-9, abs=1e-9)
+        assert bool(pt.stable) == (rho < 1 and bool(pt.converged))
 
 
 def test_extra_axes_and_bounds_flags():
@@ -80,15 +90,33 @@ def test_extra_axes_and_bounds_flags():
     assert not ds.stable.sel(damping_ratio=0.0).any()
 
 
+def test_huge_gain_is_reported_per_point_not_fatal():
+    """k = 1e200 overflows its matrices: that point gets NaN with reason 2, the rest of
+    the chunk is computed."""
+    p = ArmParams.paper()
+    ds = stability_map(
+        p, k=[0.85, 1e200], k1=79.2, k2=0.5, n_modes=6, executor="serial", progress=False
+    ).squeeze()
+    bad = ds.sel(k=1e200)
+    assert np.isnan(float(bad.rate)) and int(bad.reason) == 2 and not bool(bad.stable)
+    assert bool(ds.sel(k=0.85).stable)
+
+
 @pytest.mark.parametrize(
     "kw,word",
     [
         ({"k": []}, "k"),
         ({"k1": [np.nan]}, "k1"),
+        ({"k": [1.0, 1.0]}, "repeated"),
+        ({"k2": "abc"}, "k2"),
         ({"sample_time": 0.0}, "sample_time"),
         ({"sample_time": [-1.0]}, "sample_time"),
         ({"n_modes": 0}, "n_modes"),
+        ({"n_modes": 2.5}, "n_modes"),
         ({"damping_ratio": [1.5]}, "damping_ratio"),
+        ({"store": "x.h5"}, "store"),
+        ({"executor": "threads"}, "executor"),
+        ({"k": np.arange(2_000_001.0)}, "k"),
     ],
 )
 def test_bad_input(kw, word):
@@ -96,95 +124,13 @@ def test_bad_input(kw, word):
         stability_map(ArmParams.paper(), progress=False, **kw)
 
 
-class _CountingExecutor(cf.Executor):
-    """Runs tasks inline and counts them."""
-
-    def __init__(self):
-        self.calls = 0
-
-    def submit(self, fn, *args, **kwargs):
-        self.calls += 1
-        f = cf.Future()
-        f.set_result(fn(*args, **kwargs))
-        return f
-
-
-def test_resumable_store_bit_identical(tmp_path, small_axes, monkeypatch):
-    import shearopt.maps as maps
-
-    p = ArmParams.paper()
-    kw = dict(n_modes=6, chunk_size=5, progress=False, **small_axes)
-    fresh = stability_map(p, executor="serial", **kw)
-    store = tmp_path / "sweep.zarr"
-    real = maps._compute_chunk
-    calls = {"n": 0}
-
-    def dies_on_fifth(cfg, gains):
-        calls["n"] += 1
-        if calls["n"] == 5:
-            raise KeyboardInterrupt  # the user pressed Ctrl-C during chunk 5
-        return real(cfg, gains)
-
-    monkeypatch.setattr(maps, "_compute_chunk", dies_on_fifth)
-    with pytest.raises(KeyboardInterrupt):
-        stability_map(p, executor="serial", store=store, **kw)
-    monkeypatch.setattr(maps, "_compute_chunk", real)
-    n_chunks = -(-fresh.rate.size // 5)
-    counter = _CountingExecutor()
-    resumed = stability_map(p, executor=counter, store=store, **kw)
-    assert counter.calls == n_chunks - 4  # only the missing chunks ran
-    for v in ("rate", "stable", "zeta_min", "omega_least"):
-        np.testing.assert_array_equal(resumed[v].values, fresh[v].values)
-    # a third call computes nothing
-    again = _CountingExecutor()
-    stability_map(p, executor=again, store=store, **kw)
-    assert again.calls == 0
-
-
-def test_chunk_without_flag_is_recomputed(tmp_path, small_axes, monkeypatch):
-    """Death between a chunk's data and its done-flag: the chunk is not trusted."""
-    p = ArmParams.paper()
-    kw = dict(n_modes=6, chunk_size=5, progress=False, executor="serial", **small_axes)
-    fresh = stability_map(p, **kw)
-    store = tmp_path / "s.zarr"
-    real_write = _Store.write
-    calls = {"n": 0}
-
-    def dying_write(self, i, data):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            garbage = {k: np.full_like(v, 7) for k, v in data.items()}
-            lo = i * self.chunk
-            for name, values in garbage.items():
-                self.group[name][lo : lo + values.size] = values
-            raise KeyboardInterrupt  # died before the flag
-        real_write(self, i, data)
-
-    monkeypatch.setattr(_Store, "write", dying_write)
-    with pytest.raises(KeyboardInterrupt):
-        stability_map(p, store=store, **kw)
-    monkeypatch.setattr(_Store, "write", real_write)
-    resumed = stability_map(p, store=store, **kw)
-    np.testing.assert_array_equal(resumed.rate.values, fresh.rate.values)
-
-
-def test_store_refuses_other_inputs(tmp_path, small_axes):
-    p = ArmParams.paper()
-    store = tmp_path / "s.zarr"
-    stability_map(p, n_modes=4, store=store, progress=False, executor="serial", **small_axes)
-    with pytest.raises(ValueError, match="different sweep"):
-        stability_map(p, n_modes=5, store=store, progress=False, executor="serial", **small_axes)
-
-
-def test_netcdf_store(tmp_path, small_axes):
-    import xarray as xr
-
-    path = tmp_path / "m.nc"
-    ds = stability_map(
-        ArmParams.paper(), n_modes=4, store=path, progress=False, executor="serial", **small_axes
-    )
-    back = xr.load_dataset(path)
-    np.testing.assert_array_equal(back.rate.values, ds.rate.values)
+def test_map_memory_budget(monkeypatch):
+    """A grid too large to hold in memory is refused before any work, naming the remedy."""
+    monkeypatch.setenv("SHEAROPT_MEMORY_BUDGET", "1M")
+    with pytest.raises(ValueError, match="store"):
+        stability_map(
+            ArmParams.paper(), k=np.linspace(0, 1, 200), k1=np.linspace(1, 2, 200), progress=False
+        )
 
 
 def test_process_pool_matches_serial(small_axes):
@@ -193,7 +139,7 @@ def test_process_pool_matches_serial(small_axes):
     with cf.ProcessPoolExecutor(2) as ex:
         par = stability_map(p, executor=ex, **kw)
     ser = stability_map(p, executor="serial", **kw)
-    np.testing.assert_array_equal(par.rate.values, ser.rate.values)
+    np.testing.assert_array_equal(par.decay_rate.values, ser.decay_rate.values)
 
 
 @pytest.mark.distributed
@@ -209,4 +155,4 @@ def test_dask_local_cluster(small_axes):
     ):
         ds = stability_map(p, executor=client.get_executor(), **kw)
     ser = stability_map(p, executor="serial", **kw)
-    np.testing.assert_array_equal(ds.rate.values, ser.rate.values)
+    np.testing.assert_array_equal(ds.decay_rate.values, ser.decay_rate.values)

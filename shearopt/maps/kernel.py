@@ -1,0 +1,263 @@
+"""One chunk of a stability map: eigenvalues at N modes, resolution check against 2N,
+the PDE's high-mode law, and the per-point verdict.
+
+Per point (gains g):
+
+1. all eigenvalues of the N-mode loop (dense ``eigvals`` of the batched
+   closed-loop matrices built from the gain polynomial, or the structured
+   Aberth kernel of :mod:`shearopt.maps.aberth`), polished by Newton steps on the
+   N-mode secular function D_N (:mod:`shearopt.structure`), which restores the
+   digits a dense solver loses on the slow PI root;
+2. each is followed by Newton steps on the 2N-mode secular function D_2N: a value
+   is *resolved* when it moves by less than ``drift_tol`` relative (the drift
+   ratio of eigentools' CriticalFinder);
+3. ``rate`` = max Re over the resolved values (sampled: ln of the largest |z| over
+   T); ``converged`` = the deciding value is resolved and no unresolved value lies
+   above it;
+4. ``decay_rate`` = min(-rate, -tail), the tail being the PDE's law of the modes
+   that no truncation holds (:func:`shearopt.spectrum.asymptotics.tail_law`, per
+   shear gain; k1, k2 enter the high modes only at lower order), so a loop whose
+   high modes lose their damping (drive lag, no damping) reads 0: not
+   exponentially stable. Sampled loops use the open-loop decay of the modes
+   beyond N, exp(-b_n T / 2), to leading order (b_n: the modal damping
+   coefficient), and rely on ``converged`` (the ideal servo without damping does
+   not converge in N: the held voltage steps the cart velocity);
+5. ``stable`` = decay_rate > max(tolerance, the deciding value's drift), with
+   tolerance 1e-9 1/s;
+6. ``reason``: 0 ok, 1 not converged in N, 2 non-finite intermediate result (the
+   point's matrices or eigenvalues overflowed: a huge gain), 3 the decay rate is
+   set by the high-mode law, not by a resolved value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..model import ModalModel, modal_damping
+from ..params import ArmParams, Gains
+from ..sampled import sampled_loop
+from ..structure import ContinuousLoop, SampledLoopFunction, newton_batch
+
+__all__ = ["MapConfig", "compute_chunk", "map_point", "VARIABLES", "REASONS"]
+
+#: Absolute decay-rate tolerance of ``stable``. [s^-1]
+TOLERANCE = 1e-9
+
+REASONS = {
+    0: "ok",
+    1: "not converged in N (the deciding eigenvalue moves between N and 2N modes)",
+    2: "non-finite intermediate result (overflow of the point's matrices or eigenvalues)",
+    3: "decay rate set by the high-mode law of the PDE, not by a resolved eigenvalue",
+}
+
+#: name -> (dtype, fill value)
+VARIABLES: dict[str, tuple[str, Any]] = {
+    "rate": ("f8", np.nan),
+    "decay_rate": ("f8", np.nan),
+    "rate_vibration": ("f8", np.nan),
+    "stable": ("bool", False),
+    "converged": ("bool", False),
+    "zeta_min": ("f8", np.nan),
+    "omega_least": ("f8", np.nan),
+    "reason": ("i1", 2),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class MapConfig:
+    """What is held fixed over one block of the map (hashable; cached per worker)."""
+
+    params: ArmParams
+    n_modes: int
+    residual: bool
+    sample_time: float | None
+    delay: bool
+    check_modes: int | None = None  # second resolution (default 2 N)
+    drift_tol: float = 1e-6
+
+    @property
+    def n_check(self) -> int:
+        return self.check_modes or 2 * self.n_modes
+
+
+@dataclasses.dataclass(frozen=True)
+class _Prepared:
+    m0: NDArray[Any]
+    mg: NDArray[Any]
+    mq: NDArray[Any]
+    fn: Any  # structured secular function, N modes
+    fn2: Any  # 2N modes
+    omega1: float
+    tail_rho: float  # sampled: bound of |z| of the modes beyond N
+
+
+@lru_cache(maxsize=32)
+def prepare(cfg: MapConfig) -> _Prepared:
+    """Gain polynomial (scaled), structured secular functions at N and 2N modes."""
+    p = cfg.params.replace(voltage_limit=None)
+    model = ModalModel(p, cfg.n_modes, residual=cfg.residual)
+    fine = ModalModel(p, cfg.n_check, residual=cfg.residual)
+    tail_rho = 1.0
+    if cfg.sample_time is None:
+        m0, mg, mq = model.gain_polynomial()
+        names = model.state_names
+        fn, fn2 = ContinuousLoop.of(model), ContinuousLoop.of(fine)
+    else:
+        T = cfg.sample_time
+        loop = sampled_loop(p, T, model=model, delay=cfg.delay)
+        loop2 = sampled_loop(p, T, model=fine, delay=cfg.delay)
+        m0, mg = loop.affine()
+        mq = np.zeros((3, 3) + m0.shape)
+        names = loop.state_names
+        fn = SampledLoopFunction.of(loop.Ad, loop.Bd, loop.Cy, loop.state_names, loop.delay)
+        fn2 = SampledLoopFunction.of(loop2.Ad, loop2.Bd, loop2.Cy, loop2.state_names, loop2.delay)
+        b = modal_damping(p, fine.coef.omega[cfg.n_modes : cfg.n_check])
+        tail_rho = float(np.exp(-T * b.min() / 2)) if b.size else 1.0
+    # Diagonal scaling: lengths by l, modal q by omega (blocks read [0, omega; -omega, ...]).
+    om = model.coef.omega
+    d = np.ones(m0.shape[0])
+    for i, name in enumerate(names):
+        if name.startswith("q"):
+            d[i] = 1.0 / (om[int(name[1:]) - 1] if name[1:].isdigit() else om[-1])
+    m0s = m0 * d[None, :] / d[:, None]
+    mgs = mg * d[None, None, :] / d[None, :, None]
+    mqs = mq * d[None, None, None, :] / d[None, None, :, None]
+    return _Prepared(m0s, mgs, mqs, fn, fn2, float(om[0]), tail_rho)
+
+
+@lru_cache(maxsize=4096)
+def _tail_sup(params: ArmParams, k: float, n_from: int) -> float:
+    """sup Re of the PDE's high modes beyond n_from at shear gain k. [s^-1]"""
+    from ..spectrum.discrete import pde_tail
+
+    t = pde_tail(params.replace(voltage_limit=None), Gains(k, 0.0, 0.0), n_from)
+    return float("nan") if t is None else float(t.sup_beyond)
+
+
+def _eigvals(cfg: MapConfig, gains: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any]]:
+    """Dense eigenvalues of the N-mode loop at each point; rows that are not finite or
+    whose solve fails are returned as NaN with ok = False."""
+    pr = prepare(cfg)
+    n = pr.m0.shape[0]
+    with np.errstate(all="ignore"):
+        flat = gains @ pr.mg.reshape(3, n * n)
+        if np.any(pr.mq):
+            pairs = (gains[:, :, None] * gains[:, None, :]).reshape(-1, 9)
+            flat += pairs @ pr.mq.reshape(9, n * n)
+        mats = (flat + pr.m0.reshape(1, n * n)).reshape(-1, n, n)
+    ok = np.all(np.isfinite(mats.reshape(mats.shape[0], -1)), axis=1)
+    ev = np.full((gains.shape[0], n), np.nan + 0j)
+    if np.any(ok):
+        try:
+            ev[ok] = np.linalg.eigvals(mats[ok])
+        except np.linalg.LinAlgError:
+            for i in np.flatnonzero(ok):
+                try:
+                    ev[i] = np.linalg.eigvals(mats[i])
+                except np.linalg.LinAlgError:
+                    ok[i] = False
+    ok &= np.all(np.isfinite(ev), axis=1)
+    return ev, ok
+
+
+def compute_chunk(
+    cfg: MapConfig, gains: NDArray[Any], roots: Any = None
+) -> dict[str, NDArray[Any]]:
+    """Evaluate one chunk: gains of shape (n_pts, 3) = (k, k1, k2). ``roots`` may supply
+    the N-mode eigenvalues (the structured kernel); else dense eigvals."""
+    gains = np.asarray(gains, dtype=float)
+    pr = prepare(cfg)
+    if roots is None:
+        ev, ok = _eigvals(cfg, gains)
+    else:
+        ev = np.asarray(roots, dtype=complex)
+        ok = np.all(np.isfinite(ev), axis=1)
+    P = gains.shape[0]
+    out = {name: np.full(P, fill, dtype=dt) for name, (dt, fill) in VARIABLES.items()}
+    if not np.any(ok):
+        return out
+    g = gains[ok]
+    v = ev[ok]
+    sampled = cfg.sample_time is not None
+    # structural zeros of the sampled loop (the held velocity, the delay state) are exact
+    trivial = np.abs(v) < 1e-10 if sampled else np.zeros(v.shape, dtype=bool)
+    v1, st1 = newton_batch(pr.fn, v, g, iterations=8)
+    moved = np.abs(v1 - v) > 1e-3 * np.maximum(np.abs(v), pr.omega1 * 1e-6)
+    v1 = np.where(moved | ~np.isfinite(v1) | trivial, v, v1)
+    v2, _ = newton_batch(pr.fn2, v1, g, iterations=10)
+    scale = np.maximum(
+        np.abs(v1), (1e-6 if not sampled else 1e-9) * (pr.omega1 if not sampled else 1.0)
+    )
+    drift = np.where(np.isfinite(v2), np.abs(v2 - v1), np.inf)
+    resolved = (drift <= cfg.drift_tol * scale) | trivial
+    T = float(cfg.sample_time) if sampled else 1.0  # type: ignore[arg-type]
+    if sampled:
+        with np.errstate(divide="ignore"):
+            lam = np.log(np.where(np.abs(v1) == 0, 1e-300, v1).astype(complex)) / T
+    else:
+        lam = v1
+    # drift in rate units (sampled: d ln|z| / T = d|z| / (|z| T))
+    drift_rate = drift / (np.maximum(np.abs(v1), 1e-300) * T) if sampled else drift
+    re = np.where(resolved, lam.real, -np.inf)
+    i_dec = np.argmax(re, axis=1)
+    rows = np.arange(v.shape[0])
+    rate = re[rows, i_dec]
+    any_res = np.isfinite(rate)
+    # the verdict is converged when no unresolved value lies at or above the deciding one
+    # (a spurious value far left, whose drift is meaningless, does not matter)
+    above = np.any(~resolved & (lam.real >= rate[:, None] - np.abs(rate[:, None]) * 1e-9), axis=1)
+    converged = any_res & ~above
+    dec_drift = drift_rate[rows, i_dec]
+    # tail of the PDE loop
+    if sampled:
+        tail = np.full(v.shape[0], math.log(pr.tail_rho) / float(cfg.sample_time))
+    else:
+        n_from = max(3, cfg.n_modes // 2)
+        tail = np.array([_tail_sup(cfg.params, float(k), n_from) for k in g[:, 0]])
+    with np.errstate(invalid="ignore"):
+        sup = np.fmax(np.where(any_res, rate, np.nan), tail)
+    decay = -sup
+    tol = np.maximum(TOLERANCE, np.where(np.isfinite(dec_drift), dec_drift, np.inf))
+    stable = converged & (decay > tol)
+    # vibration metrics: oscillatory values resolved to 1e-3 (display accuracy)
+    loose = (drift <= 1e-3 * scale) | trivial
+    osc = loose & (lam.imag > 1e-9 * np.maximum(np.abs(lam), 1.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        zeta = np.where(osc, -lam.real / np.abs(lam), np.inf)
+    j = np.argmin(zeta, axis=1)
+    zmin = zeta[rows, j]
+    wl = np.where(np.isfinite(zmin), np.abs(lam[rows, j].imag), np.nan)
+    zmin = np.where(np.isfinite(zmin), zmin, np.nan)
+    rv = np.where(osc, lam.real, -np.inf).max(axis=1)
+    reason = np.where(converged, 0, 1).astype(np.int8)
+    reason = np.where(converged & (tail >= np.where(any_res, rate, -np.inf)), 3, reason)
+    out["rate"][ok] = np.where(any_res, rate, np.nan)
+    out["decay_rate"][ok] = decay
+    out["rate_vibration"][ok] = np.where(np.isfinite(rv), rv, np.nan)
+    out["stable"][ok] = stable
+    out["converged"][ok] = converged
+    out["zeta_min"][ok] = zmin
+    out["omega_least"][ok] = wl
+    out["reason"][ok] = reason
+    return out
+
+
+def map_point(
+    params: ArmParams,
+    gains: Any,
+    sample_time: float | None = None,
+    n_modes: int = 16,
+    residual: bool = True,
+    delay: bool = False,
+) -> dict[str, float]:
+    """One map point, computed the same way as the map (for spot checks)."""
+    cfg = MapConfig(params, n_modes, residual, sample_time, delay)
+    g = np.asarray(Gains.of(gains).as_array(), dtype=float)
+    out = compute_chunk(cfg, g[None, :])
+    return {k: (v[0].item() if hasattr(v[0], "item") else v[0]) for k, v in out.items()}

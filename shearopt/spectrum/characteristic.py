@@ -1,0 +1,414 @@
+"""The characteristic function F(s) of the closed-loop PDE (16), entire in s.
+
+Formulation. With the absolute displacement u = w + x, an eigenmode
+u = e^{st} U(r), x = e^{st} X solves
+
+    Lam(s) U + alpha_s(s) U'''' = 0,   Lam = s^2 + d s,   alpha_s = alpha (1 + eta s),
+    U(0) = X, U'(0) = 0, U''(l) = 0, alpha_s U'''(l) = m Lam U(l),
+
+(d: viscous damping [1/s]; eta: Kelvin-Voigt damping [s]; m = payload_ratio l),
+and the drive and the law, multiplied by s to keep the PI integral as a state,
+
+    P(s) X + G(s) S[U] = 0,
+    P(s) = Pd(s) + c E(s) (k1 s + k2),   G(s) = c k E(s) s (s^2 for shear rate),
+    Pd = s^2 (ideal servo), (tau s + 1) s^2 (lag), tau s^3 (torque),
+    E(s) = exp(-s tau_d) (input delay),
+    S[U] = U'''(0) (point), (U''(eps) - U''(0)) / eps (gauges), U''(0) (strain).
+
+Writing U = X K1 + A K3 + B K4 in the entire Krylov functions of beta r
+(beta^4 = -Lam / alpha_s; K1 = (cosh + cos)/2, K3 = (cosh - cos)/(2 beta^2),
+K4 = (sinh - sin)/(2 beta^3)) makes the conditions a 3 x 3 system whose
+determinant F(s) is analytic wherever beta^4 is (everywhere, except at the
+Kelvin-Voigt point s = -1/eta, an essential singularity at which the
+eigenvalues accumulate). F has no spurious zeros (s = 0 included).
+
+For large |beta l| the Krylov form cancels, so F is evaluated there as
+det(M_E) det(T): the same determinant in a bounded exponential basis
+e^{rho_j (r - r0_j)}, rho in (beta, -beta, i beta, -i beta), growing ones
+normalised at the tip, times the exact Jacobian of the change of basis,
+returned as (g, m) with F = g e^m (m real) so that nothing overflows.
+
+F is affine in the gains: F = F0 + k Fk + k1 Fk1 + k2 Fk2, and each piece is
+available (``part``), which the D-decomposition and the maps use.
+
+Sign conventions are those of :mod:`shearopt.params` (k > 0 damps).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..params import ArmParams, Gains
+
+__all__ = ["Loop", "characteristic_function", "sensor_response", "eigenfunction", "F_scaled"]
+
+ComplexArray = NDArray[Any]
+
+#: |beta l| above which the exponential form is used
+EXP_SWITCH = 4.0
+
+
+@dataclass(frozen=True)
+class Loop:
+    """Everything F(s) depends on, in SI units (see the module docstring)."""
+
+    alpha: float
+    length: float
+    tip_mass: float  # m = payload_ratio * l [m]
+    eps: float
+    signal: str  # 'shear', 'gauges', 'strain'
+    rate: bool  # shear-rate controller
+    c: float
+    k: float
+    k1: float
+    k2: float
+    drive: str  # 'ideal', 'lag', 'torque'
+    tau: float
+    d: float = 0.0
+    eta: float = 0.0
+    delay: float = 0.0
+
+    @classmethod
+    def of(cls, params: ArmParams, gains: Gains) -> Loop:
+        if params.damping_ratio > 0:
+            raise ValueError(
+                "damping_ratio must be 0 [-] for the exact characteristic function (modal "
+                "damping has none); use viscous_damping [1/s] or kelvin_voigt [s], or the "
+                "modal model"
+            )
+        gains = Gains.of(gains)
+        if params.controller == "strain":
+            signal = "strain"
+        else:
+            signal = "shear" if params.sensor == "point" else "gauges"
+        return cls(
+            params.alpha,
+            params.length,
+            params.payload_ratio * params.length,
+            params.gauge_spacing,
+            signal,
+            params.controller == "shear_rate",
+            params.servo_gain,
+            gains.k,
+            gains.k1,
+            gains.k2,
+            params.drive,
+            params.motor_lag,
+            params.viscous_damping,
+            params.kelvin_voigt,
+            params.input_delay,
+        )
+
+    def with_gains(self, k: float, k1: float, k2: float) -> Loop:
+        return dataclasses.replace(self, k=k, k1=k1, k2=k2)
+
+    # -- the pieces of the equations -------------------------------------------------
+    def inertia(self, s: ComplexArray) -> ComplexArray:
+        """Lam(s) = s^2 + d s. [s^-2]"""
+        return s * s + self.d * s
+
+    def stiffness(self, s: ComplexArray) -> ComplexArray:
+        """alpha_s(s) = alpha (1 + eta s). [N m^3 kg^-1]"""
+        return self.alpha * (1.0 + self.eta * s)
+
+    def beta4(self, s: ComplexArray) -> ComplexArray:
+        """beta^4 = -Lam / alpha_s. [m^-4]"""
+        return -self.inertia(s) / self.stiffness(s)
+
+    def drive_poly(self, s: ComplexArray) -> ComplexArray:
+        """Pd(s): s^2, (tau s + 1) s^2 or tau s^3. [s^-2 or s^-3 s]"""
+        if self.drive == "ideal":
+            return s * s
+        if self.drive == "lag":
+            return (self.tau * s + 1.0) * s * s
+        return self.tau * s**3
+
+    def delay_factor(self, s: ComplexArray) -> ComplexArray:
+        if self.delay == 0:
+            return np.ones_like(s)
+        return np.exp(-s * self.delay)
+
+    def row(self, s: ComplexArray, part: str = "all") -> tuple[ComplexArray, ComplexArray]:
+        """(P, G) of the control row P X + G S[U] = 0, or the coefficient of one gain
+        (``part`` in '0', 'k', 'k1', 'k2'): F is affine in the gains."""
+        e = self.c * self.delay_factor(s)
+        gs = s * s if self.rate else s
+        zero = np.zeros_like(s)
+        if part == "all":
+            return self.drive_poly(s) + e * (self.k1 * s + self.k2), e * self.k * gs
+        if part == "0":
+            return self.drive_poly(s), zero
+        if part == "k1":
+            return e * s, zero
+        if part == "k2":
+            return e * np.ones_like(s), zero
+        if part == "k":
+            return zero, e * gs
+        raise ValueError(f"part must be 'all', '0', 'k', 'k1' or 'k2', got {part!r}")
+
+
+def _first_quadrant_root(b4: ComplexArray) -> ComplexArray:
+    """The fourth root of b4 with arg in [0, pi/2) (Re beta >= 0, Re(-i beta) >= 0)."""
+    b = np.power(b4.astype(complex), 0.25)
+    ang = np.angle(b)
+    b = np.where(ang < 0, b * 1j, b)
+    b = np.where(np.angle(b) >= np.pi / 2 - 1e-15, b * -1j, b)
+    return b
+
+
+def _krylov(b: ComplexArray, b4: ComplexArray, r: float) -> tuple[ComplexArray, ...]:
+    """Entire Krylov functions K1(r), K2(r) = .../beta, K3 = .../beta^2, K4 = .../beta^3
+    (any fourth root b of b4): power series in b4 r^4 where |b r| < 1.5, else closed
+    forms. K1' = b4 K4, K2' = K1, K3' = K2, K4' = K3."""
+    br = b * r
+    small = np.abs(br) < 1.5
+    x = np.where(small, 0.0, br)
+    bs = np.where(small, 1.0, b)
+    ch, sh, co, si = np.cosh(x), np.sinh(x), np.cos(x), np.sin(x)
+    k1 = (ch + co) / 2
+    k2 = (sh + si) / (2 * bs)
+    k3 = (ch - co) / (2 * bs**2)
+    k4 = (sh - si) / (2 * bs**3)
+    if np.any(small):
+        z = np.where(small, b4 * r**4, 0.0)
+        s1, s2, s3, s4 = (np.ones_like(z) for _ in range(4))
+        t1, t2, t3, t4 = (np.ones_like(z) for _ in range(4))
+        for j in range(1, 12):
+            n = 4 * j
+            t1 = t1 * z / ((n - 3) * (n - 2) * (n - 1) * n)
+            t2 = t2 * z / ((n - 2) * (n - 1) * n * (n + 1))
+            t3 = t3 * z / ((n - 1) * n * (n + 1) * (n + 2))
+            t4 = t4 * z / (n * (n + 1) * (n + 2) * (n + 3))
+            s1, s2, s3, s4 = s1 + t1, s2 + t2, s3 + t3, s4 + t4
+        k1 = np.where(small, s1, k1)
+        k2 = np.where(small, r * s2, k2)
+        k3 = np.where(small, r**2 * s3 / 2, k3)
+        k4 = np.where(small, r**3 * s4 / 6, k4)
+    return k1, k2, k3, k4
+
+
+def _k1_minus_one(b4: ComplexArray, r: float) -> ComplexArray:
+    """K1(r) - 1 = sum_{j>=1} (b4 r^4)^j / (4j)! without cancellation (|beta r| small)."""
+    z = b4 * r**4
+    term = np.ones_like(z)
+    out = np.zeros_like(z)
+    for j in range(1, 14):
+        n = 4 * j
+        term = term * z / ((n - 3) * (n - 2) * (n - 1) * n)
+        out = out + term
+    return out
+
+
+def _signal_krylov(loop: Loop, b: ComplexArray, b4: ComplexArray) -> list[ComplexArray]:
+    """S[U] = sig . (X, A, B) in the Krylov coordinates."""
+    one = np.ones_like(b4)
+    zero = np.zeros_like(b4)
+    if loop.signal == "shear":
+        return [zero, zero, one]
+    if loop.signal == "strain":
+        return [zero, one, zero]
+    eps = loop.eps
+    k1, k2, k3, _ = _krylov(b, b4, eps)
+    km1 = np.where(np.abs(b * eps) < 1.5, _k1_minus_one(b4, eps), k1 - 1.0)
+    return [b4 * k3 / eps, km1 / eps, k2 / eps]
+
+
+def _krylov_matrix(loop: Loop, s: ComplexArray, part: str = "all") -> ComplexArray:
+    """The 3 x 3 system in (X, A, B): rows U''(l) = 0, tip force, control."""
+    length, mt = loop.length, loop.tip_mass
+    b4 = loop.beta4(s)
+    b = _first_quadrant_root(b4)
+    K1, K2, K3, K4 = _krylov(b, b4, length)
+    lam, stiff = loop.inertia(s), loop.stiffness(s)
+    m = np.empty(s.shape + (3, 3), dtype=complex)
+    m[..., 0, :] = np.stack([b4 * K3, K1, K2], axis=-1)
+    m[..., 1, :] = np.stack(
+        [-lam * K2 - mt * lam * K1, -lam * K4 - mt * lam * K3, stiff * K1 - mt * lam * K4], -1
+    )
+    P, G = loop.row(s, part)
+    sig = _signal_krylov(loop, b, b4)
+    m[..., 2, :] = np.stack([P + G * sig[0], G * sig[1], G * sig[2]], axis=-1)
+    return m
+
+
+def _det3(m: ComplexArray) -> ComplexArray:
+    return (
+        m[..., 0, 0] * (m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 1])
+        - m[..., 0, 1] * (m[..., 1, 0] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 0])
+        + m[..., 0, 2] * (m[..., 1, 0] * m[..., 2, 1] - m[..., 1, 1] * m[..., 2, 0])
+    )
+
+
+def F_krylov(loop: Loop, s: ComplexArray, part: str = "all") -> ComplexArray:
+    """F(s) in the Krylov form (accurate while |beta l| is moderate)."""
+    return _det3(_krylov_matrix(loop, np.asarray(s, dtype=complex), part))
+
+
+def exponential_system(
+    loop: Loop, s: ComplexArray, part: str = "all"
+) -> tuple[ComplexArray, ComplexArray, ComplexArray, NDArray[Any]]:
+    """(M_E, rho, log|det T| parts) of the 5 x 5 system in the exponential basis.
+
+    Columns: e^{rho_j (r - r0_j)} for rho = (beta, -beta, i beta, -i beta) with
+    r0 = (l, 0, 0, l) (beta in the first quadrant: columns 0 and 3 grow along the beam
+    and are normalised at the tip), then X. Rows: U(0) = X, U'(0) = 0, U''(l) = 0, tip
+    force, control. Returns M_E, rho, det T (its phase-carrying part) and the real
+    log-modulus m with F = det(M_E) det_t e^m."""
+    length, mt, eps = loop.length, loop.tip_mass, loop.eps
+    b4 = loop.beta4(s)
+    b = _first_quadrant_root(b4)
+    rho = np.stack([b, -b, 1j * b, -1j * b], axis=-1)
+    r0 = np.array([length, 0.0, 0.0, length])
+
+    def basis(r: float, der: int) -> ComplexArray:
+        return rho**der * np.exp(rho * (r - r0))
+
+    lam, stiff = loop.inertia(s)[..., None], loop.stiffness(s)[..., None]
+    m = np.zeros(s.shape + (5, 5), dtype=complex)
+    m[..., 0, :4] = basis(0.0, 0)
+    m[..., 0, 4] = -1.0
+    m[..., 1, :4] = basis(0.0, 1)
+    m[..., 2, :4] = basis(length, 2)
+    m[..., 3, :4] = stiff * basis(length, 3) - mt * lam * basis(length, 0)
+    P, G = loop.row(s, part)
+    if loop.signal == "shear":
+        sig = basis(0.0, 3)
+    elif loop.signal == "strain":
+        sig = basis(0.0, 2)
+    else:
+        sig = (basis(eps, 2) - basis(0.0, 2)) / eps
+    m[..., 4, :4] = G[..., None] * sig
+    m[..., 4, 4] = P
+    y = 1.0 / rho
+    vand = np.ones(s.shape, dtype=complex)
+    for i in range(4):
+        for j in range(i + 1, 4):
+            vand = vand * (y[..., j] - y[..., i])
+    expo = np.sum(rho * r0, axis=-1)
+    det_t = vand * np.exp(1j * expo.imag) / 256.0
+    return m, rho, det_t, expo.real
+
+
+def F_exponential(
+    loop: Loop, s: ComplexArray, part: str = "all"
+) -> tuple[ComplexArray, NDArray[Any]]:
+    """(g, m) with F = g e^m from the exponential form (stable for large |beta l|)."""
+    m, _, det_t, log_mod = exponential_system(loop, s, part)
+    return np.linalg.det(m) * det_t, log_mod
+
+
+def F_scaled(loop: Loop, s: ComplexArray, part: str = "all") -> tuple[ComplexArray, NDArray[Any]]:
+    """(g, m) with F(s) = g exp(m), m real, so that F never overflows. ``part`` selects
+    a gain piece (see :meth:`Loop.row`); m does not depend on it."""
+    s = np.asarray(s, dtype=complex)
+    b = _first_quadrant_root(loop.beta4(s))
+    big = np.abs(b) * loop.length > EXP_SWITCH
+    g = np.empty(s.shape, dtype=complex)
+    m = np.zeros(s.shape)
+    if np.any(~big):
+        g[~big] = F_krylov(loop, s[~big], part)
+    if np.any(big):
+        g[big], m[big] = F_exponential(loop, s[big], part)
+    return g, m
+
+
+def characteristic_function(
+    params: ArmParams, gains: Gains, s: complex | NDArray[Any]
+) -> ComplexArray:
+    """F(s), analytic (entire without Kelvin-Voigt damping), whose zeros are the
+    closed-loop eigenvalues. [arbitrary units]
+
+    Parameters
+    ----------
+    params : ArmParams
+        Arm and loop: point/gauges sensor, shear/strain/shear_rate controller,
+        ideal/lag/torque drive, payload, viscous or Kelvin-Voigt damping, input
+        delay (no modal damping).
+    gains : Gains
+        Controller gains.
+    s : complex or array
+        Laplace variable. [s^-1]
+
+    Examples
+    --------
+    >>> from shearopt import ArmParams, Gains
+    >>> f = characteristic_function(ArmParams.paper(), Gains.paper_set_point(), [1j, 86.66j])
+    >>> bool(abs(f[1]) < 1e-2 * abs(f[0]))
+    True
+    """
+    loop = Loop.of(params, gains)
+    g, m = F_scaled(loop, np.asarray(s, dtype=complex))
+    with np.errstate(over="ignore"):
+        return np.asarray(g * np.exp(m))
+
+
+def sensor_response(loop: Loop, s: ComplexArray) -> ComplexArray:
+    """Z(s) = S[U] / X of the open-loop arm whose root is moved by X e^{st} (the
+    loop's own signal: point shear, gauges or strain), a meromorphic function with
+    poles at the clamped-arm eigenvalues. [m^-2 or m^-1 per m]"""
+    s = np.asarray(s, dtype=complex)
+    shp = s.shape
+    s = s.ravel()
+    b4 = loop.beta4(s)
+    b = _first_quadrant_root(b4)
+    out = np.empty(s.shape, dtype=complex)
+    big = np.abs(b) * loop.length > EXP_SWITCH
+    if np.any(~big):
+        m = _krylov_matrix(loop, s[~big], "k")  # control row: 0 X + 1 S[U]
+        sb = s[~big]
+        sig = np.asarray(_signal_krylov(loop, b[~big], b4[~big]))  # (3, n)
+        # Solve the two tip rows for (A, B) with X = 1, then S = sig . (1, A, B).
+        a2 = m[:, :2, 1:]
+        rhs = -m[:, :2, 0]
+        ab = np.linalg.solve(a2, rhs[..., None])[..., 0]
+        out[~big] = sig[0] + sig[1] * ab[:, 0] + sig[2] * ab[:, 1]
+        del sb
+    if np.any(big):
+        me, _, _, _ = exponential_system(loop, s[big], "k")
+        # rows 0-3 with X = 1: M[:4, :4] c = -M[:4, 4]; S = row-4 coefficients . c / G
+        c_amp = np.linalg.solve(me[:, :4, :4], -me[:, :4, 4][..., None])[..., 0]
+        gk = loop.row(s[big], "k")[1]
+        out[big] = np.sum(me[:, 4, :4] * c_amp, axis=-1) / gk
+    return out.reshape(shp)
+
+
+def eigenfunction(params: ArmParams, gains: Gains, s: complex) -> tuple[complex, Any]:
+    """The cart amplitude X and the absolute displacement U(r) of the eigenmode at s.
+
+    Returns ``(X, u)`` where ``u(r, derivative=0)`` evaluates d^j U/dr^j; the
+    relative deflection is w = U - X. Normalised so that X = 1 when X != 0.
+    Uses the Krylov form (accurate for |beta l| up to ~ 20). [m, m^(1-j)]
+    """
+    loop = Loop.of(params, gains)
+    s_arr = np.array([complex(s)])
+    m = _krylov_matrix(loop, s_arr)[0]
+    _, _, vh = np.linalg.svd(m)
+    coef = np.conj(vh[-1])
+    if abs(coef[0]) > 1e-12 * np.linalg.norm(coef):
+        coef = coef / coef[0]
+    X, A, B = coef
+    b4 = loop.beta4(s_arr)
+    b = _first_quadrant_root(b4)
+
+    def u(r: object, derivative: int = 0) -> NDArray[Any]:
+        rr = np.atleast_1d(np.asarray(r, dtype=float))
+        vals = np.array([_krylov(b, b4, float(x)) for x in rr])[:, :, 0]  # (n, 4)
+        # d/dr: K1 -> b4 K4, K2 -> K1, K3 -> K2, K4 -> K3 on the coefficients
+        cur = {1: X, 2: 0j, 3: A, 4: B}
+        for _ in range(derivative):
+            cur = {4: cur[1] * b4[0], 1: cur[2], 2: cur[3], 3: cur[4]}
+        out = cur[1] * vals[:, 0] + cur[2] * vals[:, 1] + cur[3] * vals[:, 2] + cur[4] * vals[:, 3]
+        return np.asarray(out if np.ndim(r) else out[0])
+
+    return complex(X), u
+
+
+def omega_of_mode(params: ArmParams, n: float) -> float:
+    """Rough frequency of the n-th clamped-free mode, sqrt(alpha) ((n - 1/2) pi / l)^2. [rad/s]"""
+    return math.sqrt(params.alpha) * ((n - 0.5) * math.pi / params.length) ** 2

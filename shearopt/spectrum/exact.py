@@ -1,0 +1,462 @@
+"""The exact spectrum of the closed-loop PDE, complete in a proven region.
+
+Formulation: the zeros of the characteristic function F(s) of
+:mod:`shearopt.spectrum.characteristic` (entire without Kelvin-Voigt damping).
+
+Completeness, without a guessed window:
+
+1. :func:`~shearopt.spectrum.asymptotics.far_field_radius` derives, from the
+   dominant balance of the semi-infinite arm's loop function and a bound on the
+   tip reflections, a radius R beyond which no zero lies in the strip
+   |Im s| <= omega_max, on either side of the imaginary axis, for the actual
+   parameters and gains (every sensor, drive, payload, controller, damping model
+   and delay). With Kelvin-Voigt damping the left strip holds a real chain going
+   to -infinity and the accumulation point -1/eta; there the window's left edge
+   is 2/eta left of it and a small disc around -1/eta is excluded.
+2. The zeros inside the rectangle [re_min, re_max] x [-omega_max, omega_max] (minus
+   the disc) are counted by the argument principle on its boundary (adaptive
+   sampling until every phase increment is below 0.6 rad).
+3. Starting points (the modal model, the chain of high modes, a sign-change scan
+   of F along the real axis over the whole window) are refined by Newton steps
+   on F to ``rtol``; if fewer zeros are found than counted, the rectangle is
+   subdivided and each box counted again, until every missing zero is isolated
+   and refined. The count and the zeros found must agree, else RuntimeError.
+
+The result is a :class:`~shearopt.spectrum.result.Spectrum` with method 'exact',
+every value resolved, the region proven complete, and the asymptotic law of the
+high modes beyond omega_max (its ``decay_rate`` is that of the whole PDE loop).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import _validate as check
+from ..params import ArmParams, Gains
+from .asymptotics import (
+    FarField,
+    Tail,
+    far_field_radius,
+    high_frequency_loop_gain,
+    tail_law,
+)
+from .characteristic import F_scaled, Loop
+from .result import DEFAULT_TOLERANCE, Spectrum
+
+__all__ = ["exact_spectrum"]
+
+ComplexArray = NDArray[Any]
+
+#: Half-side of the square around s = 0 whose zeros are taken as exact zeros
+#: (the cart position and integral states of the pure shear loop). [s^-1]
+ZERO_BOX = 1e-9
+
+
+# ----------------------------------------------------------------------------- Newton
+def _newton_step(loop: Loop, s: ComplexArray) -> ComplexArray:
+    """F(s) / F'(s), with F' by a central difference of F itself (smooth at its zeros)."""
+    h = 1e-6 * np.maximum(np.abs(s), 1e-3)
+    g0, m0 = F_scaled(loop, s)
+    gp, mp = F_scaled(loop, s + h)
+    gm, mm = F_scaled(loop, s - h)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        dF = (gp * np.exp(mp - m0) - gm * np.exp(mm - m0)) / (2 * h)
+        step = g0 / dF
+    return np.asarray(step)
+
+
+def _newton(
+    loop: Loop, s0: ComplexArray, rtol: float, max_iter: int = 60
+) -> tuple[ComplexArray, NDArray[Any]]:
+    """Newton on F, vectorised over starting points. Returns the roots and |last step|
+    (inf where it did not settle)."""
+    s = np.array(s0, dtype=complex)
+    last = np.full(s.shape, np.inf)
+    act = np.ones(s.shape, dtype=bool)
+    cap = 0.25 * np.maximum(np.abs(s), 1e-3)
+    for _ in range(max_iter):
+        if not np.any(act):
+            break
+        idx = np.flatnonzero(act)
+        step = _newton_step(loop, s[idx])
+        bad = ~np.isfinite(step)
+        if np.any(bad):
+            act[idx[bad]] = False
+            idx, step = idx[~bad], step[~bad]
+        mag = np.abs(step)
+        big = mag > cap[idx]
+        step = np.where(big, step / np.where(mag == 0, 1, mag) * cap[idx], step)
+        s[idx] = s[idx] - step
+        rel = np.abs(step) / np.maximum(np.abs(s[idx]), 1e-300)
+        act[idx[(rel <= rtol) & ~big]] = False
+    fin = np.isfinite(s)
+    if np.any(fin):
+        st = np.abs(_newton_step(loop, s[fin]))
+        last[fin] = np.where(np.isfinite(st), st, np.inf)
+    return s, last
+
+
+# ------------------------------------------------------------------ argument principle
+def _phase_walk(loop: Loop, path: Any, t: NDArray[Any], max_step: float) -> float:
+    """Total change of arg F along z = path(t), t ascending, refined adaptively."""
+    t = np.unique(np.clip(t, 0.0, 1.0))
+    for _ in range(60):
+        z = path(t)
+        g, _m = F_scaled(loop, z)
+        if not np.all(np.isfinite(g)) or np.any(g == 0):
+            raise RuntimeError("argument principle: a zero lies on the contour")
+        dphi = np.angle(g[1:] / g[:-1])
+        bad = np.abs(dphi) > max_step
+        if not np.any(bad):
+            return float(np.sum(dphi))
+        t = np.sort(np.concatenate([t, 0.5 * (t[:-1] + t[1:])[bad]]))
+        if t.size > 4_000_000:
+            break
+    raise RuntimeError("argument principle: a zero lies on or too near the contour")
+
+
+def _edge_grid(a: float, b: float, scale: float) -> NDArray[Any]:
+    """Parameters in [0, 1] for the segment a..b of one coordinate: linear where
+    |coordinate| <= scale, geometric beyond (both signs)."""
+    lo, hi = min(a, b), max(a, b)
+    pts = [np.linspace(max(lo, -scale), min(hi, scale), 2001)] if hi > -scale and lo < scale else []
+    if hi > scale:
+        pts.append(np.geomspace(max(scale, lo if lo > 0 else scale), hi, 600))
+    if lo < -scale:
+        pts.append(-np.geomspace(max(scale, -hi if hi < 0 else scale), -lo, 600))
+    x = np.unique(np.concatenate(pts + [np.array([a, b])]))
+    return np.asarray((x - a) / (b - a))
+
+
+def _count_box(loop: Loop, box: tuple[float, float, float, float], max_step: float = 0.6) -> float:
+    """Winding number of F around [re0, re1] x [im0, im1] (counter-clockwise)."""
+    re0, re1, im0, im1 = box
+    scale = 4.0 * max(abs(im0), abs(im1), 1.0)
+    total = 0.0
+    corners = [
+        complex(re0, im0),
+        complex(re1, im0),
+        complex(re1, im1),
+        complex(re0, im1),
+        complex(re0, im0),
+    ]
+    for za, zb in zip(corners[:-1], corners[1:]):
+        if za.imag == zb.imag:
+            t = _edge_grid(za.real, zb.real, scale)
+        else:
+            t = np.linspace(0.0, 1.0, 401)
+
+        def path(tt: NDArray[Any], za: complex = za, zb: complex = zb) -> ComplexArray:
+            return za + (zb - za) * tt
+
+        total += _phase_walk(loop, path, t, max_step)
+    return total / (2 * np.pi)
+
+
+def _count_disc(loop: Loop, center: float, radius: float, max_step: float = 0.6) -> float:
+    """Winding number of F around the circle |s - center| = radius (counter-clockwise)."""
+
+    def path(tt: NDArray[Any]) -> ComplexArray:
+        return center + radius * np.exp(2j * np.pi * tt)
+
+    return _phase_walk(loop, path, np.linspace(0.0, 1.0, 4001), max_step) / (2 * np.pi)
+
+
+def _count(
+    loop: Loop, box: tuple[float, float, float, float], disc: tuple[float, float] | None
+) -> int:
+    n = _count_box(loop, box)
+    if disc is not None:
+        c, r = disc
+        if box[0] < c - r and c + r < box[1] and box[2] < -r and r < box[3]:
+            n -= _count_disc(loop, c, r)
+    out = int(round(n))
+    if abs(n - out) > 0.05:
+        raise RuntimeError(f"argument principle: winding number {n:.3f} is not an integer")
+    return out
+
+
+# ------------------------------------------------------------------- starting points
+def _real_axis_guesses(loop: Loop, re0: float, re1: float) -> ComplexArray:
+    """Sign changes of F on the real axis (F is real there), refined by bisection."""
+    out = []
+    for lo, hi, sign in ((1e-7, -re0, -1.0), (1e-7, re1, 1.0)):
+        if hi <= lo:
+            continue
+        x = sign * np.geomspace(lo, hi, 8000)
+        g, _ = F_scaled(loop, x.astype(complex))
+        f = np.sign(g.real)
+        idx = np.flatnonzero((f[1:] != f[:-1]) & (f[1:] != 0) & (f[:-1] != 0))
+        if idx.size == 0:
+            continue
+        a, b = x[idx].copy(), x[idx + 1].copy()
+        fa = g[idx].real.copy()
+        for _ in range(60):
+            mid = 0.5 * (a + b)
+            fm = F_scaled(loop, mid.astype(complex))[0].real
+            same = np.sign(fm) == np.sign(fa)
+            a, fa, b = np.where(same, mid, a), np.where(same, fm, fa), np.where(same, b, mid)
+        out.append(0.5 * (a + b))
+    return np.concatenate(out).astype(complex) if out else np.zeros(0, dtype=complex)
+
+
+def _modal_guesses(params: ArmParams, gains: Gains, omega_max: float) -> ComplexArray:
+    from ..model import ModalModel
+
+    omega1 = math.sqrt(params.alpha) * (1.875 / params.length) ** 2
+    n = int(math.ceil(math.sqrt(1.5 * omega_max / omega1) * 1.875 / math.pi + 1)) + 4
+    p = params.replace(voltage_limit=None, input_delay=0.0)
+    try:
+        ev = ModalModel(p, n_modes=max(n, 4), residual=True).eigenvalues(gains)
+    except ValueError:
+        return np.zeros(0, dtype=complex)
+    return ev[np.abs(ev.imag) <= 1.2 * omega_max]
+
+
+def _clean(
+    roots: ComplexArray, box: tuple[float, float, float, float], disc: tuple[float, float] | None
+) -> ComplexArray:
+    re0, re1, im0, im1 = box
+    inside = (roots.imag >= im0) & (roots.imag <= im1) & (roots.real >= re0) & (roots.real <= re1)
+    if disc is not None:
+        inside &= np.abs(roots - disc[0]) > disc[1]
+    roots = roots[inside & np.isfinite(roots)]
+    roots = np.where(
+        np.abs(roots.imag) <= 1e-9 * np.maximum(np.abs(roots), 1.0), roots.real + 0j, roots
+    )
+    out: list[complex] = []
+    for r in sorted(roots, key=lambda z: (abs(z), z.imag)):
+        if all(abs(r - o) > 1e-7 * max(abs(r), 1e-3) for o in out):
+            out.append(complex(r))
+    arr = np.array(out, dtype=complex)
+    miss = [
+        np.conj(r)
+        for r in arr
+        if r.imag != 0 and not np.any(np.abs(arr - np.conj(r)) <= 1e-7 * abs(r))
+    ]
+    if miss:
+        arr = np.concatenate([arr, np.array(miss)])
+    return arr
+
+
+def _split(box: tuple[float, float, float, float]) -> list[tuple[float, float, float, float]]:
+    """Two halves: in log scale along Re where the box is far from the imaginary axis."""
+    re0, re1, im0, im1 = box
+    w_re = re1 - re0
+    if re0 > 0 and re1 / re0 > 2.0:
+        cut = math.sqrt(re0 * re1)
+    elif re1 < 0 and re0 / re1 > 2.0:
+        cut = -math.sqrt(re0 * re1)
+    elif re0 < 0 < re1 and w_re > 2 * (im1 - im0):
+        cut = 0.0 if min(-re0, re1) > 0.1 * w_re else 0.5 * (re0 + re1)
+    else:
+        cut = None
+    if cut is not None and w_re >= (im1 - im0):
+        cut += 1e-7 * w_re * math.pi  # avoid an exactly symmetric cut through a root
+        return [(re0, cut, im0, im1), (cut, re1, im0, im1)]
+    mid = 0.5 * (im0 + im1) + 1e-7 * (im1 - im0) * math.e
+    return [(re0, re1, im0, mid), (re0, re1, mid, im1)]
+
+
+def _search(
+    loop: Loop,
+    box: tuple[float, float, float, float],
+    disc: tuple[float, float] | None,
+    known: ComplexArray,
+    rtol: float,
+    depth: int = 0,
+) -> list[complex]:
+    """Zeros in ``box`` that ``known`` lacks, by counting and subdividing."""
+    inside = known[
+        (known.real >= box[0])
+        & (known.real <= box[1])
+        & (known.imag >= box[2])
+        & (known.imag <= box[3])
+    ]
+    n = _count(loop, box, disc)
+    if n <= inside.size:
+        return []
+    size = max(box[1] - box[0], box[3] - box[2])
+    center = complex(0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3]))
+    if depth > 60 or size < 1e-6 * max(abs(center), 1.0):
+        starts = center + size * np.array([0, 0.3, -0.3, 0.3j, -0.3j])
+        roots, last = _newton(loop, starts, rtol)
+        ok = (last <= 1e-8 * np.maximum(np.abs(roots), 1.0)) & np.isfinite(roots)
+        return [complex(r) for r in roots[ok]]
+    found: list[complex] = []
+    for sub in _split(box):
+        found += _search(
+            loop, sub, disc, np.concatenate([known, np.array(found, complex)]), rtol, depth + 1
+        )
+        if len(found) >= n - inside.size:
+            break
+    if not found:
+        # try Newton from a spread of points before giving up on this box
+        starts = center + 0.5 * size * (
+            np.random.default_rng(depth).uniform(-1, 1, 16)
+            + 1j * np.random.default_rng(depth + 1).uniform(-1, 1, 16)
+        )
+        roots, last = _newton(loop, starts, rtol)
+        ok = (last <= 1e-8 * np.maximum(np.abs(roots), 1.0)) & np.isfinite(roots)
+        found = [complex(r) for r in roots[ok]]
+    return found
+
+
+# ------------------------------------------------------------------------ the entry
+def exact_spectrum(
+    params: ArmParams,
+    gains: Gains,
+    omega_max: float = 1.0e4,
+    real_min: float | None = None,
+    real_max: float | None = None,
+    rtol: float = 1e-12,
+    check_count: bool = True,
+    tail: bool = True,
+) -> Spectrum:
+    """All eigenvalues of the closed-loop PDE with |Im s| <= omega_max, proven complete.
+
+    Parameters
+    ----------
+    params : ArmParams
+        The arm and loop (no modal damping: ``damping_ratio`` must be 0; viscous
+        and Kelvin-Voigt damping and an input delay are exact).
+    gains : Gains
+        The gains (k [V m^2], k1 [V/m], k2 [V/(m s)]).
+    omega_max : float
+        Half-height of the strip searched. [rad s^-1]
+    real_min, real_max : float, optional
+        Narrow the window (the result then says it is complete in that window
+        only). Default: the proven far-field radius on each side. [s^-1]
+    rtol : float
+        Newton stopping tolerance on |step| / |s|. [-]
+    check_count : bool
+        Count by the argument principle and search until the count is met. [-]
+    tail : bool
+        Compute the asymptotic law of the modes beyond omega_max (needed for
+        ``decay_rate``). [-]
+
+    Returns
+    -------
+    Spectrum
+        method 'exact'; ``region`` is the window proven complete.
+
+    Examples
+    --------
+    >>> from shearopt import ArmParams, Gains
+    >>> sp = exact_spectrum(ArmParams.paper(), Gains.paper_set_point(), omega_max=600.0)
+    >>> np.round(sp.oscillatory(1).imag, 3)
+    array([86.66])
+    >>> sp.verdict
+    'exponentially stable'
+    """
+    omega_max = check.real("omega_max", omega_max, "rad s^-1", lo=0.0, lo_open=True)
+    rtol = check.real("rtol", rtol, "-", lo=0.0, lo_open=True)
+    if not isinstance(params, ArmParams):
+        raise ValueError("params must be an ArmParams")
+    gains = Gains.of(gains)
+    loop = Loop.of(params, gains)
+    ff = far_field_radius(loop, omega_max)
+    disc = None
+    if loop.eta > 0:
+        acc = -1.0 / loop.eta
+        disc = (acc, min(0.05 / loop.eta, 0.5 * omega_max))
+        default_min = acc - 2.0 / loop.eta
+    else:
+        default_min = -ff.radius
+    re0 = default_min if real_min is None else check.real("real_min", real_min, "s^-1")
+    re1 = ff.radius if real_max is None else check.real("real_max", real_max, "s^-1")
+    if not re0 < 0 < re1:
+        raise ValueError("real_min must be < 0 < real_max [s^-1]")
+    box = (re0, re1, -omega_max, omega_max)
+    proven = (re1 >= ff.radius) and (loop.eta > 0 or re0 <= -ff.radius)
+
+    guesses = [_modal_guesses(params, gains, omega_max), _real_axis_guesses(loop, re0, re1)]
+    if tail:
+        n_top = (
+            int(math.ceil(math.sqrt(omega_max / math.sqrt(loop.alpha)) * loop.length / math.pi)) + 2
+        )
+        if n_top >= 3:
+            from .asymptotics import chain
+
+            ch = chain(loop, np.arange(3, n_top + 1))
+            guesses.append(np.concatenate([ch, np.conj(ch)]))
+    s0 = np.concatenate(guesses)
+    s0 = s0[np.isfinite(s0) & (np.abs(s0) > 10 * ZERO_BOX)]
+    roots, last = _newton(loop, s0, rtol)
+    ok = last <= 1e-8 * np.maximum(np.abs(roots), 1.0)
+    roots = _clean(roots[ok & (np.abs(roots) > ZERO_BOX)], box, disc)
+    n_zero = int(round(_count_box(loop, (-ZERO_BOX, ZERO_BOX, -ZERO_BOX, ZERO_BOX))))
+    roots = np.concatenate([np.zeros(n_zero, dtype=complex), roots])
+    counted: int | None = None
+    if check_count:
+        counted = _count(loop, box, disc)
+        if counted > roots.size:
+            extra = _search(loop, box, disc, roots, rtol)
+            roots = _clean(np.concatenate([roots[roots != 0], np.array(extra, complex)]), box, disc)
+            roots = np.concatenate([np.zeros(n_zero, dtype=complex), roots])
+        if counted != roots.size:
+            raise RuntimeError(
+                f"exact_spectrum: the argument principle counts {counted} zeros in {box} "
+                f"but {roots.size} were found"
+            )
+    _, step = _newton(loop, roots, rtol, max_iter=0)
+    step = np.where(roots == 0, ZERO_BOX, step)
+    order = np.lexsort((roots.real, np.abs(roots.imag)))
+    roots, step = roots[order], step[order]
+    tl = _tail(loop, params, omega_max) if tail else None
+    info: dict[str, Any] = {
+        "far_field": {
+            "radius": ff.radius,
+            "dominance_radius": ff.dominance_radius,
+            "reflection_radius": ff.reflection_radius,
+            "balance": ff.balance,
+            "left_bounded": ff.left_bounded,
+        },
+        "proven_complete": bool(proven),
+        "excluded_disc": disc,
+        "zeros_at_origin": n_zero,
+    }
+    return Spectrum(
+        roots,
+        np.ones(roots.size, dtype=bool),
+        "exact",
+        np.abs(step),
+        tl,
+        (float(re0), float(re1), -float(omega_max), float(omega_max)),
+        counted,
+        DEFAULT_TOLERANCE,
+        info,
+    )
+
+
+def _tail(loop: Loop, params: ArmParams, omega_max: float) -> Tail:
+    n_from = max(
+        3, int(math.floor(math.sqrt(omega_max / math.sqrt(loop.alpha)) * loop.length / math.pi)) - 1
+    )
+    if loop.delay > 0:
+        hf = high_frequency_loop_gain(
+            Loop.of(params.replace(input_delay=0.0), Gains(loop.k, loop.k1, loop.k2))
+        )
+        if not hf["robust"]:
+            return Tail(
+                "delay_unstable",
+                float("inf"),
+                float("inf"),
+                n_from,
+                "Re ~ ln|L(i omega)| / tau_d",
+                "the input delay destabilises the high modes: the high-frequency loop gain "
+                f"limsup |L(i omega)| = {hf['limsup']:.3g} > 1 (Logemann-Rebarber-Weiss), so "
+                "Re lambda -> +infinity along a chain of delay roots",
+                {},
+                {"loop_gain": hf},
+            )
+    return tail_law(loop, n_from)
+
+
+def far_field(params: ArmParams, gains: Gains, omega_max: float = 1e4) -> FarField:
+    """The proven far-field radius for these parameters (see asymptotics)."""
+    return far_field_radius(Loop.of(params, Gains.of(gains)), omega_max)

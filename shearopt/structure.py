@@ -1,0 +1,289 @@
+"""The loop's structure: every gain point is a rank-one update of one open loop.
+
+The gains enter only through the voltage V = K(g) y, K(g) = -(k1, k2, k) on the
+measurements y = (x, I, sigma). So the closed-loop matrix is
+
+    A_cl(g) = A0 + b K(g) C          (continuous, with the state chosen so that V
+                                      enters without its derivative)
+    Ad_cl(g) = Ad + Bd K(g) Cy        (sampled),
+
+and det(s I - A_cl(g)) = det(s I - A0) D(s; g) with the scalar secular function
+D(s; g) = 1 - K(g) C (s I - A0)^{-1} b, affine in the gains. Here D is evaluated
+from the open loop's block structure, never from a dense inverse:
+
+* continuous (:class:`ContinuousLoop`): the modal model's loop function
+  Pd(s) + c e^{-s tau_d} ((k1 s + k2) + k s G~ Z_N(s)), Z_N a sum over decoupled
+  modes (see ``ModalModel.loop_function``); its zeros are the eigenvalues and
+  det(s I - A_cl) = prod_modes (s^2 + b_n s + omega_n^2) D(s) / lead(Pd);
+* sampled (:class:`SampledLoopFunction`): the held plant's transition is block
+  lower triangular, rigid states (x, I, v, filters) first, then decoupled 2 x 2
+  modal blocks, so Cy (z I - Ad)^{-1} Bd is a 3 x 3 solve plus a sum of 2 x 2
+  closed forms.
+
+Both are O(number of modes) per evaluation and accurate where a dense
+eigensolver on matrices of norm 1e10-1e14 is not (the slow PI root), and both
+give the poles of the open loop, so the eigenvalues are the roots of the
+polynomial p(s) = prod (s - pole_i) D(s): the structured map kernel
+(:mod:`shearopt.maps.kernel`) finds them all at once by Aberth-Ehrlich
+iterations (D. A. Bini, L. Robol, "Solving secular and polynomial equations: a
+multiprecision algorithm", J. Comput. Appl. Math. 272, 2014).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .model import ModalModel, modal_damping
+from .params import ArmParams
+
+__all__ = ["ContinuousLoop", "SampledLoopFunction", "newton_batch"]
+
+Array = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class ContinuousLoop:
+    """D(s; g) of a modal loop, vectorised over points and gains.
+
+    Attributes
+    ----------
+    omega, damping, weight : ndarray
+        omega_n [rad/s], b_n [1/s] and w_n = c_n gamma_n (signal coefficient times
+        participation) of each mode (residual mode included). [SI]
+    params : ArmParams
+    """
+
+    omega: Array
+    damping: Array
+    weight: Array
+    params: ArmParams
+
+    @classmethod
+    def of(cls, model: ModalModel) -> ContinuousLoop:
+        cf = model.coef
+        row = model.signal_row()
+        return cls(
+            cf.omega.copy(),
+            modal_damping(model.params, cf.omega),
+            row * cf.gamma,
+            model.params,
+        )
+
+    @property
+    def n_roots(self) -> int:
+        """Number of closed-loop eigenvalues: 2 per mode plus the degree of Pd."""
+        return 2 * self.omega.size + (2 if self.params.drive == "ideal" else 3)
+
+    def poles(self) -> Array:
+        """The open-loop modal poles (roots of s^2 + b_n s + omega_n^2). [s^-1]"""
+        b, w = self.damping, self.omega
+        disc = np.sqrt(b * b / 4 - w * w + 0j)
+        return np.concatenate([-b / 2 + disc, -b / 2 - disc])
+
+    def _pd(self, s: Array) -> tuple[Array, Array]:
+        p = self.params
+        if p.drive == "ideal":
+            return s * s, 2 * s
+        if p.drive == "lag":
+            tau = p.motor_lag
+            return (tau * s + 1.0) * s * s, 3 * tau * s * s + 2 * s
+        return p.motor_lag * s**3, 3 * p.motor_lag * s * s
+
+    def lead(self) -> float:
+        """Leading coefficient of Pd (1 for the ideal servo, tau otherwise)."""
+        return 1.0 if self.params.drive == "ideal" else float(self.params.motor_lag)
+
+    def value(self, s: Array, gains: Array, derivative: bool = False) -> Any:
+        """D(s; g) (and D'(s)) with s of shape (P, m) and gains (P, 3) = (k, k1, k2)."""
+        p = self.params
+        s = np.asarray(s, dtype=complex)
+        g = np.asarray(gains, dtype=float)
+        k, k1, k2 = (g[:, i].reshape((-1,) + (1,) * (s.ndim - 1)) for i in range(3))
+        d = p.viscous_damping
+        ss = s[..., None]
+        den = ss * ss + self.damping * ss + self.omega**2
+        rig = ss * ss + d * ss
+        z = -np.sum(self.weight * rig / den, axis=-1)
+        rate = p.controller == "shear_rate"
+        gs = s * s if rate else s
+        pd, dpd = self._pd(s)
+        c = p.servo_gain
+        if p.input_delay > 0:
+            e = c * np.exp(-s * p.input_delay)
+        else:
+            e = c * np.ones_like(s)
+        ctrl = (k1 * s + k2) + k * gs * z
+        val = pd + e * ctrl
+        if not derivative:
+            return val
+        dz = -np.sum(
+            self.weight * ((2 * ss + d) * den - rig * (2 * ss + self.damping)) / (den * den),
+            axis=-1,
+        )
+        dgs = 2 * s if rate else np.ones_like(s)
+        dctrl = k1 + k * (dgs * z + gs * dz)
+        de = -p.input_delay * e
+        return val, dpd + de * ctrl + e * dctrl
+
+
+@dataclass(frozen=True)
+class SampledLoopFunction:
+    """D(z; g) = 1 - K(g) Cy (z I - Ad)^{-1} Bd (divided by z with the one-sample delay),
+    from the block structure of the held plant's transition."""
+
+    rigid: Array  # indices of the rigid states
+    R: Array  # Ad[rigid, rigid]
+    X: Array  # Ad[modal, rigid], modal ordered as pairs (2 m)
+    blocks: Array  # (m, 2, 2)
+    b_r: Array
+    b_m: Array  # (m, 2)
+    c_r: Array  # (3, n_r)
+    c_m: Array  # (3, m, 2)
+    delay: bool
+
+    @classmethod
+    def of(cls, Ad: Array, Bd: Array, Cy: Array, names: tuple[str, ...], delay: bool) -> Any:
+        """Split by state names; None if the transition is not block structured."""
+        n = Ad.shape[0]
+        idx = {nm: i for i, nm in enumerate(names[:n])}
+        pairs = [
+            (idx[nm[1:]], i)
+            for i, nm in enumerate(names[:n])
+            if nm.startswith("d") and nm[1:] in idx
+        ]
+        modal = [i for pr in pairs for i in pr]
+        rigid = np.array([i for i in range(n) if i not in set(modal)], dtype=int)
+        mod = np.array(modal, dtype=int)
+        scale = float(np.abs(Ad).max()) or 1.0
+        if mod.size == 0 or np.abs(Ad[np.ix_(rigid, mod)]).max(initial=0.0) > 1e-12 * scale:
+            return None
+        m = len(pairs)
+        blocks = np.empty((m, 2, 2))
+        mm = Ad[np.ix_(mod, mod)]
+        off = mm.copy()
+        for j in range(m):
+            sl = slice(2 * j, 2 * j + 2)
+            blocks[j] = mm[sl, sl]
+            off[sl, sl] = 0.0
+        if np.abs(off).max(initial=0.0) > 1e-12 * max(float(np.abs(mm).max()), 1e-300):
+            return None
+        return cls(
+            rigid,
+            Ad[np.ix_(rigid, rigid)],
+            Ad[np.ix_(mod, rigid)],
+            blocks,
+            Bd[rigid],
+            Bd[mod].reshape(m, 2),
+            Cy[:, rigid],
+            Cy[:, mod].reshape(3, m, 2),
+            bool(delay),
+        )
+
+    @property
+    def n_roots(self) -> int:
+        return int(self.rigid.size + 2 * self.blocks.shape[0] + (1 if self.delay else 0))
+
+    def poles(self) -> Array:
+        """Eigenvalues of the open-loop transition (rigid block, modal blocks; 0 for the
+        delay state). [-]"""
+        parts = [np.linalg.eigvals(self.R), np.linalg.eigvals(self.blocks).ravel()]
+        if self.delay:
+            parts.append(np.zeros(1, dtype=complex))
+        return np.concatenate(parts)
+
+    def transfer(self, z: Array, derivative: bool = False) -> Any:
+        """H(z) = Cy (z I - Ad)^{-1} Bd, shape z.shape + (3,) (and dH/dz)."""
+        z = np.asarray(z, dtype=complex)
+        nr = self.rigid.size
+        zr = z[..., None, None] * np.eye(nr) - self.R
+        u_r = _solve_small(zr, np.broadcast_to(self.b_r, z.shape + (nr,)))
+        # modal: (z I - M_j)^{-1} (X_j u_r + b_j), closed-form 2 x 2 inverse
+        a, b = self.blocks[:, 0, 0], self.blocks[:, 0, 1]
+        c, d = self.blocks[:, 1, 0], self.blocks[:, 1, 1]
+        zz = z[..., None]
+        det = (zz - a) * (zz - d) - b * c
+        xm = self.X.reshape(-1, 2, nr)
+        f = np.einsum("mik,...k->...mi", xm, u_r) + self.b_m
+        v0 = ((zz - d) * f[..., 0] + b * f[..., 1]) / det
+        v1 = (c * f[..., 0] + (zz - a) * f[..., 1]) / det
+        h = (
+            np.einsum("jk,...k->...j", self.c_r, u_r)
+            + np.einsum("jm,...m->...j", self.c_m[..., 0], v0)
+            + np.einsum("jm,...m->...j", self.c_m[..., 1], v1)
+        )
+        if not derivative:
+            return h
+        # dH/dz = -Cy (zI - Ad)^{-2} Bd: apply the same solve to the solution
+        du_r = -_solve_small(zr, u_r)
+        df = np.einsum("mik,...k->...mi", xm, du_r)
+        # d/dz [(zI - M)^{-1} f] = -(zI - M)^{-1} v + (zI - M)^{-1} df
+        g0 = df[..., 0] - v0
+        g1 = df[..., 1] - v1
+        dv0 = ((zz - d) * g0 + b * g1) / det
+        dv1 = (c * g0 + (zz - a) * g1) / det
+        dh = (
+            np.einsum("jk,...k->...j", self.c_r, du_r)
+            + np.einsum("jm,...m->...j", self.c_m[..., 0], dv0)
+            + np.einsum("jm,...m->...j", self.c_m[..., 1], dv1)
+        )
+        return h, dh
+
+    def value(self, z: Array, gains: Array, derivative: bool = False) -> Any:
+        """D(z; g) with z of shape (P, m), gains (P, 3) = (k, k1, k2)."""
+        g = np.asarray(gains, dtype=float)
+        k, k1, k2 = (g[:, i].reshape((-1,) + (1,) * (np.ndim(z) - 1)) for i in range(3))
+        out = self.transfer(z, derivative)
+        h, dh = out if derivative else (out, None)
+        kh = k1 * h[..., 0] + k2 * h[..., 1] + k * h[..., 2]
+        z = np.asarray(z, dtype=complex)
+        if self.delay:
+            val = 1.0 + kh / z
+        else:
+            val = 1.0 + kh
+        if not derivative:
+            return val
+        assert dh is not None
+        dkh = k1 * dh[..., 0] + k2 * dh[..., 1] + k * dh[..., 2]
+        dval = (dkh / z - kh / (z * z)) if self.delay else dkh
+        return val, dval
+
+
+def _solve_small(a: Array, b: Array) -> Array:
+    """Batched solve of small systems; singular ones (z at a rigid pole) give NaN."""
+    with np.errstate(all="ignore"):
+        try:
+            return np.asarray(np.linalg.solve(a, b[..., None])[..., 0])
+        except np.linalg.LinAlgError:
+            out = np.full(b.shape, np.nan + 0j)
+            flat_a = a.reshape(-1, *a.shape[-2:])
+            flat_b = b.reshape(-1, b.shape[-1])
+            res = out.reshape(-1, b.shape[-1])
+            for i in range(flat_a.shape[0]):
+                try:
+                    res[i] = np.linalg.solve(flat_a[i], flat_b[i])
+                except np.linalg.LinAlgError:
+                    pass
+            return out
+
+
+def newton_batch(
+    fn: Any, x0: Array, gains: Array, iterations: int = 12, rtol: float = 1e-14
+) -> tuple[Array, Array]:
+    """Newton on fn.value(x, gains, derivative=True) from x0 (P, m); returns the roots
+    and |last step| (inf where it failed)."""
+    x = np.array(x0, dtype=complex)
+    step = np.zeros(x.shape, dtype=complex)
+    with np.errstate(all="ignore"):
+        for _ in range(iterations):
+            f, df = fn.value(x, gains, derivative=True)
+            step = f / df
+            step = np.where(np.isfinite(step), step, np.nan)
+            x = x - np.where(np.isfinite(step), step, 0.0)
+            if np.all(~np.isfinite(step) | (np.abs(step) <= rtol * np.abs(x))):
+                break
+    last = np.where(np.isfinite(step), np.abs(step), np.inf)
+    return x, last

@@ -1,0 +1,252 @@
+"""Trustworthy spectra (shearopt.spectrum): completeness of the exact spectrum against
+brute force, the asymptotic laws of the high modes against roots of F, and the
+resolution flags of the modal model and the FEM against the exact spectrum."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from shearopt import ArmParams, Gains, ModalModel, exact_spectrum
+from shearopt.fem import FEMModel
+from shearopt.spectrum.asymptotics import chain, far_field_radius
+from shearopt.spectrum.characteristic import F_scaled, Loop
+from shearopt.spectrum.exact import _newton
+
+PAPER = ArmParams.paper()
+G = Gains.paper_set_point()
+
+CASES = {
+    "paper": (PAPER, G),
+    "negative_k": (PAPER, G.replace(k=-0.85)),
+    "gauges": (PAPER.replace(sensor="gauges"), G),
+    "gauges_k3": (PAPER.replace(sensor="gauges"), G.replace(k=3.0)),
+    "strain": (PAPER.replace(controller="strain"), G.replace(k=0.5)),
+    "lag": (PAPER.replace(motor_lag=0.002), G),
+    "torque_rate": (
+        PAPER.replace(motor="torque", motor_lag=0.01, controller="shear_rate"),
+        G.replace(k=0.02),
+    ),
+    "payload": (PAPER.replace(payload_ratio=2.0), G),
+    "viscous": (PAPER.replace(viscous_damping=3.0), G),
+    "delay": (PAPER.replace(input_delay=1e-4, motor_lag=0.002), G),
+    "other_arm": (ArmParams(alpha=20.0, length=1.1, servo_gain=0.3), Gains(4.0, 20.0, 2.0)),
+}
+
+
+def _sign_changes(loop, x):
+    g, _ = F_scaled(loop, x.astype(complex))
+    f = np.sign(g.real)
+    return x[:-1][(f[1:] != f[:-1]) & (f[1:] != 0) & (f[:-1] != 0)]
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_real_roots_equal_brute_force_scan(name):
+    """exact_spectrum's real roots are exactly the sign changes of F along the real axis,
+    scanned densely out to 100 times the proven radius (where the asymptotics say there
+    is nothing); nothing lies beyond the radius."""
+    p, g = CASES[name]
+    sp = exact_spectrum(p, g, omega_max=5000.0)
+    loop = Loop.of(p, g)
+    R = sp.info["far_field"]["radius"]
+    x = np.geomspace(1e-7, 100 * R, 200_000)
+    scan = np.sort(np.concatenate([_sign_changes(loop, -x[::-1]), _sign_changes(loop, x)]))
+    real = sp.real()
+    real = real[real != 0]
+    assert scan.size == real.size, (scan, real)
+    # each sign change brackets a reported root (grid ratio 1 + 1.3e-4)
+    assert np.allclose(scan, real, rtol=3e-4)
+    assert np.all(np.abs(scan) < R)
+
+
+def test_negative_gain_is_unstable_with_the_fast_positive_root():
+    """k < 0: the dominant eigenvalue is a large positive real root, far right of the
+    0.1.0 default window (0.1 omega_max + 10 = 1010 1/s), at the semi-infinite arm's
+    asymptote alpha^1.5 / (2 c^2 k^2) (root impedance |U'''/U| = sqrt(2) beta^3)."""
+    p, g = CASES["negative_k"]
+    sp = exact_spectrum(p, g, omega_max=1e4)
+    assert sp.verdict == "unstable"
+    top = sp.values[np.argmax(sp.values.real)]
+    assert top.imag == 0 and top.real > 1010
+    asym = p.alpha**1.5 / (2 * (p.servo_gain * g.k) ** 2)
+    assert top.real == pytest.approx(asym, rel=0.02)
+    assert sp.abscissa == top.real
+
+
+def test_gauge_roots_beyond_the_old_window():
+    """With the gauges, real roots lie left of 0.1.0's default real_min (-1e5 at
+    omega_max = 1e4); they are found, and F vanishes there."""
+    p, g = CASES["gauges"]
+    sp = exact_spectrum(p, g, omega_max=1e4)
+    far = sp.real()[sp.real() < -1e5]
+    assert far.size >= 1
+    loop = Loop.of(p, g)
+    gv, _ = F_scaled(loop, far.astype(complex))
+    gn, _ = F_scaled(loop, (far * (1 + 1e-6)).astype(complex))
+    assert np.all(np.abs(gv) < 1e-3 * np.abs(gn))
+
+
+def _chain_roots(p, g, ns):
+    """Roots of F itself near the chain predictions (Newton on the exact F)."""
+    loop = Loop.of(p, g)
+    roots, last = _newton(loop, chain(loop, ns), 1e-13)
+    assert np.all(last < 1e-9 * np.abs(roots))
+    return roots
+
+
+def test_chain_predicts_the_roots_of_F():
+    """The leading-order chain equation is exact up to terms of order e^{-beta_n l}
+    (beta_n l ~ (n - 1/2) pi): measured against roots of F for n = 4..30."""
+    ns = np.arange(4, 31)
+    for name in ("paper", "gauges", "lag", "payload", "viscous"):
+        p, g = CASES[name]
+        pred = chain(Loop.of(p, g), ns)
+        roots = _chain_roots(p, g, ns)
+        err = np.abs(pred - roots) / np.abs(roots)
+        bound = 10 * np.exp(-(ns - 0.5) * np.pi) + 1e-12
+        assert np.all(err < bound), name
+
+
+def test_ideal_servo_high_modes_level_off_at_minus_alpha_over_ckl():
+    """Perturbation around the sliding-root modes (tan beta l = -1): Re lambda_n ->
+    -alpha / (c k l) (derived in shearopt.spectrum.asymptotics.tail_law)."""
+    limit = -PAPER.alpha / (PAPER.servo_gain * G.k * PAPER.length)
+    roots = _chain_roots(PAPER, G, np.array([50, 100, 200, 400]))
+    err = np.abs(roots.real - limit)
+    assert err[-1] < 0.01 * abs(limit)
+    assert np.all(np.diff(err) < 0)  # approaching the limit
+    sp = exact_spectrum(PAPER, G, omega_max=2000.0)
+    assert sp.tail.form == "constant" and sp.tail.limit == pytest.approx(limit, rel=1e-12)
+    assert sp.decay_rate == pytest.approx(0.5 / 79.2, rel=0.01)  # the PI root decides
+    assert sp.decay_rate == pytest.approx(0.0063186, rel=1e-4)
+
+
+def test_lag_drive_high_modes_lose_their_damping():
+    """tau s^2 + s + c k Z = 0 near the clamped modes: Re lambda_n =
+    -2 c k / (sqrt(alpha) tau^2 l omega_n) -> 0, so sup Re = 0: every mode decays but
+    the PDE loop is not exponentially stable. Checked on roots of F up to n = 200."""
+    p, g = CASES["lag"]
+    ns = np.array([20, 50, 100, 200])
+    roots = _chain_roots(p, g, ns)
+    pred = -2 * p.servo_gain * g.k / (math.sqrt(p.alpha) * p.motor_lag**2 * p.length * roots.imag)
+    np.testing.assert_allclose(roots.real, pred, rtol=0.05)
+    sp = exact_spectrum(p, g, omega_max=2000.0)
+    assert sp.abscissa < 0  # every resolved mode decays
+    assert sp.decay_rate == 0.0 and not sp.exponentially_stable
+    assert sp.verdict == "not exponentially stable"
+    ms = ModalModel(p, 16).spectrum(g)
+    assert ms.verdict == "not exponentially stable"  # not the truncation's rate
+
+
+def test_modal_resolved_values_are_exact_roots():
+    """Every value the modal model (N = 32) calls resolved is within 1e-6 of an exact
+    root (inside the exact search window); the residual mode's spurious fast real
+    value of the strain controller is not resolved."""
+    for name in ("paper", "gauges", "strain", "lag", "payload", "viscous"):
+        p, g = CASES[name]
+        ex = exact_spectrum(p, g, omega_max=3e4)
+        sp = ModalModel(p, 32).spectrum(g)
+        inside = (np.abs(sp.values.imag) < 2.9e4) & (np.abs(sp.values.real) < 0.9 * ex.region[1])
+        vals = sp.values[sp.resolved & inside]
+        d = np.array([np.min(np.abs(ex.values - v)) / max(abs(v), 1e-9) for v in vals])
+        assert d.max() < 1e-6, name
+        assert sp.verdict == ex.verdict, name
+        # every exact root inside the resolved modal range is reproduced
+        top = np.abs(vals.imag).max()
+        for r in ex.values[(np.abs(ex.values.imag) < top) & (np.abs(ex.values) < 1e4)]:
+            assert np.min(np.abs(sp.values[sp.resolved] - r)) < 1e-6 * max(abs(r), 1), (name, r)
+    # The paper's loop at N = 32: the residual mode's spurious real value lies beyond the
+    # proven far-field radius (no PDE eigenvalue there), the fast real root is off by
+    # about 1e-4; neither may be reported resolved.
+    sp = ModalModel(PAPER, 32).spectrum(G)
+    ex = exact_spectrum(PAPER, G, omega_max=3e4)
+    strip = np.abs(sp.values.imag) < 3e4
+    beyond = strip & (np.abs(sp.values.real) > ex.info["far_field"]["radius"])
+    near = np.array([np.min(np.abs(ex.values - v)) <= 1e-6 * abs(v) for v in sp.values])
+    wrong = strip & ~beyond & ~near
+    assert beyond.any() and wrong.any()
+    assert not sp.resolved[beyond].any() and not sp.resolved[wrong].any()
+
+
+def test_fem_top_modes_unresolved_low_modes_exact():
+    """FEM 64 elements: the top mesh pairs (Re ~ 0 at Im ~ 6e6, round-off signs) are
+    not resolved; the resolved values are exact roots to 1e-6; the verdict is exact."""
+    for name in ("paper", "lag", "viscous"):
+        p, g = CASES[name]
+        sp = FEMModel(p, 64).spectrum(g)
+        top = np.argsort(-np.abs(sp.values.imag))[:4]
+        assert not np.any(sp.resolved[top])
+        ex = exact_spectrum(p, g, omega_max=3e4)
+        vals = sp.values[sp.resolved & (np.abs(sp.values.imag) < 2.9e4)]
+        d = np.array([np.min(np.abs(ex.values - v)) / max(abs(v), 1e-9) for v in vals])
+        assert vals.size >= 6 and d.max() < 1e-6, name
+        assert sp.verdict == ex.verdict, name
+
+
+def test_slow_roots_to_1e11():
+    """The slow PI roots (-0.0063 and -7.35 1/s) from matrices of norm 1e10-1e14, to 1e-11
+    relative against the exact spectrum: modal N = 32 and FEM 64."""
+    ex = exact_spectrum(PAPER, G, omega_max=600.0).real()
+    slow = ex[(ex > -10) & (ex < 0)]
+    assert slow.size == 2
+    for sp in (ModalModel(PAPER, 32).spectrum(G), FEMModel(PAPER, 64).spectrum(G)):
+        got = np.sort(sp.values[sp.resolved & (np.abs(sp.values) < 10)].real)
+        np.testing.assert_allclose(got, slow, rtol=1e-11)
+
+
+@pytest.mark.parametrize("damping", [{"viscous_damping": 2.0}, {"kelvin_voigt": 2e-5}])
+def test_damped_exact_modal_fem_agree(damping):
+    """Both exact damping models: modal N = 32 and FEM 64 with the equivalent damping
+    agree with the exact spectrum to 1e-6 on the low modes."""
+    p = PAPER.replace(**damping)
+    ex = exact_spectrum(p, G, omega_max=6000.0).oscillatory(4)
+    for model in (ModalModel(p, 32), FEMModel(p, 64)):
+        got = model.spectrum(G).oscillatory(4)
+        np.testing.assert_allclose(got, ex, rtol=1e-6)
+
+
+def test_kelvin_voigt_accumulation_point():
+    """Kelvin-Voigt: s = -1/eta is an accumulation point of the spectrum; the decay rate
+    is at most 1/eta and the tail says so."""
+    p = PAPER.replace(kelvin_voigt=1e-3)
+    sp = exact_spectrum(p, G, omega_max=2000.0)
+    assert sp.tail.extra["accumulation_point"] == pytest.approx(-1000.0)
+    assert sp.decay_rate <= 1000.0
+    assert sp.info["excluded_disc"][0] == pytest.approx(-1000.0)
+    # overdamped modes: real roots left of the accumulation point
+    assert np.any(sp.real() < -1000.0)
+
+
+def test_far_field_radius_bounds_the_asymptotic_roots():
+    """The proven radius lies beyond the fast real root's asymptote for both signs of k."""
+    for k in (0.85, -0.85, 0.1):
+        loop = Loop.of(PAPER, G.replace(k=k))
+        R = far_field_radius(loop, 1e4).radius
+        assert R > PAPER.alpha**1.5 / (2 * (PAPER.servo_gain * k) ** 2)
+
+
+def test_spectrum_export_and_verdicts():
+    sp = exact_spectrum(PAPER, G, omega_max=1000.0)
+    d = json.loads(sp.to_json())
+    assert d["verdict"] == "exponentially stable" and d["method"] == "exact"
+    assert d["decay_rate"] == pytest.approx(sp.decay_rate)
+    assert "verdict: exponentially stable" in sp.verdict_line()
+    assert len(sp) == sp.values.size and sp.counted == len(sp)
+
+
+@pytest.mark.parametrize(
+    "call,word",
+    [
+        (lambda: exact_spectrum(PAPER, G, omega_max="x"), "omega_max"),
+        (lambda: exact_spectrum(PAPER, G, omega_max=-1.0), "omega_max"),
+        (lambda: exact_spectrum(PAPER, G, real_min=1.0), "real_min"),
+        (lambda: exact_spectrum(PAPER.replace(damping_ratio=0.01), G), "damping_ratio"),
+        (lambda: exact_spectrum(PAPER, [1.0, 2.0]), "gains"),
+        (lambda: exact_spectrum("paper", G), "params"),
+        (lambda: ModalModel(PAPER, 4).spectrum([1.0, np.nan, 0.0]), "gains"),
+    ],
+)
+def test_bad_input(call, word):
+    with pytest.raises(ValueError, match=word):
+        call()
