@@ -372,6 +372,49 @@ class ModalModel:
         z = np.zeros(self.n_states)
         return np.array(self.jacobians(z, np.zeros(3), np.array(g.as_array()))[0], dtype=float)
 
+    def input_realization(self) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], tuple[str, ...]]:
+        """(A0, b, C, names): the open loop with the voltage V as input entering without
+        its derivative, x' = A0 x + b V, and the measurement rows C = (x, I, signal), so
+        that the closed loop is A0 + b K(g) C with K(g) = -(k1, k2, k) (rank one).
+
+        Lagged and torque drives: the model's own state at zero gains. Ideal servo:
+        the state (x, I, q, p) with p = q' + gamma x_t (so x_tt = c V' never appears):
+        x' = c V, q' = p - gamma c V, p' = -omega^2 q - b p + gamma (b - d) c V."""
+        p, cf = self.params, self.coef
+        c = p.servo_gain
+        m = cf.omega.size
+        row = self.signal_row()
+        if not p.ideal_servo:
+            lin = self.linearize(Gains(0.0, 0.0, 0.0))
+            b = c * lin.B[:, 1]  # V = xd_t / c at zero gains
+            C = np.zeros((3, self.n_states))
+            C[0, 0], C[1, 1] = 1.0, 1.0
+            off = 3
+            if p.controller == "shear_rate":
+                C[2, off + m :] = row
+            else:
+                C[2, off : off + m] = row
+            return lin.A.copy(), b, C, self.state_names
+        n = 2 + 2 * m
+        om, gam = cf.omega, cf.gamma
+        bd = modal_damping(p, om)
+        A0 = np.zeros((n, n))
+        b = np.zeros(n)
+        A0[1, 0] = 1.0
+        iq, ip = slice(2, 2 + m), slice(2 + m, 2 + 2 * m)
+        A0[iq, ip] = np.eye(m)
+        A0[ip, iq] = -np.diag(om**2)
+        A0[ip, ip] = -np.diag(bd)
+        b[0] = c
+        b[iq] = -gam * c
+        b[ip] = gam * (bd - p.viscous_damping) * c
+        C = np.zeros((3, n))
+        C[0, 0], C[1, 1] = 1.0, 1.0
+        C[2, iq] = row
+        qn = [f"q{i + 1}" for i in range(self.n_modes)] + (["qr"] if self.residual else [])
+        names = ("x", "I", *qn, *["p" + s[1:] for s in qn])
+        return A0, b, C, names
+
     def signal_row(self) -> NDArray[Any]:
         """Coefficients of the controller's signal on the modal coordinates (for the shear
         rate: on their velocities). [SI]"""

@@ -63,7 +63,11 @@ class SampledLoop:
         T. [s]
     state_names : tuple
     delay : bool
-        One-sample computation delay (adds the state ``V_prev``).
+        A computation delay is built in (buffer states ``V_prev1..``).
+    computation_delay : float
+        The delay tau_c between sampling and applying a voltage (any multiple or
+        fraction of T). Ad, Bd and Cy are already augmented with it, so the closed
+        loop is always Ad + Bd K Cy. [s]
     """
 
     Ad: NDArray[Any]
@@ -72,6 +76,7 @@ class SampledLoop:
     sample_time: float
     state_names: tuple[str, ...]
     delay: bool
+    computation_delay: float = 0.0
 
     def closed_loop(self, gains: Gains | NDArray[Any]) -> NDArray[Any]:
         """A_cl(gains) = Ad + Bd K Cy (with the delay: augmented). [-]"""
@@ -83,19 +88,10 @@ class SampledLoop:
         cached = getattr(self, "_affine_cache", None)
         if cached is not None:
             return cached  # type: ignore[no-any-return]
-        n = self.Ad.shape[0]
         # K Cy for unit gains: k -> -s row, k1 -> -x row, k2 -> -I row
         rows = [-self.Cy[2], -self.Cy[0], -self.Cy[1]]
-        if not self.delay:
-            m0 = self.Ad.copy()
-            mg = np.stack([np.outer(self.Bd, r) for r in rows])
-        else:
-            m0 = np.zeros((n + 1, n + 1))
-            m0[:n, :n] = self.Ad
-            m0[:n, n] = self.Bd
-            mg = np.zeros((3, n + 1, n + 1))
-            for i, r in enumerate(rows):
-                mg[i, n, :n] = r
+        m0 = self.Ad.copy()
+        mg = np.stack([np.outer(self.Bd, r) for r in rows])
         out = (m0, mg)
         object.__setattr__(self, "_affine_cache", out)
         return out
@@ -222,6 +218,16 @@ def held_plant(
     return HeldPlant(F, H, J, Jv, Cy, cout, state_names, c, p.ideal_servo)
 
 
+def split_delay(tau: float, T: float) -> tuple[int, float]:
+    """tau = (m + f) T with m an integer and f in [0, 1) (to round-off). [-]"""
+    q = tau / T
+    m = int(np.floor(q + 1e-9))
+    f = q - m
+    if f < 1e-9:
+        f = 0.0
+    return m, float(f)
+
+
 def sampled_loop(
     params: ArmParams,
     sample_time: float | None = None,
@@ -232,6 +238,12 @@ def sampled_loop(
     plant: HeldPlant | None = None,
 ) -> SampledLoop:
     """Build the exact sampled-data loop of the modal model (or of any held plant).
+
+    Timing: the controller samples at t_j and the voltage it computes takes effect
+    tau_c later (``params.input_delay``, or one period with ``delay=True``), then holds
+    until the next one takes effect. With tau_c = (m + f) T the plant sees V_{j-m-1}
+    on [t_j, t_j + f T) and V_{j-m} on [t_j + f T, t_{j+1}); the last m + 1 (or m)
+    voltages are states of the loop (``V_prev1..``).
 
     Parameters
     ----------
@@ -244,7 +256,7 @@ def sampled_loop(
     residual : bool
         Include the residual mode. [-]
     delay : bool
-        One-sample computation delay. [-]
+        A one-sample computation delay (the same as ``input_delay = T``). [-]
     model : ModalModel, optional
         Reuse a built model with the same params (voltage_limit=None).
     plant : HeldPlant, optional
@@ -253,14 +265,44 @@ def sampled_loop(
     T = params.sample_time if sample_time is None else sample_time
     if isinstance(T, bool) or not np.isfinite(T) or T <= 0:
         raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
+    T = float(T)
+    if delay and params.input_delay > 0:
+        raise ValueError("give the computation delay once: delay=True or params.input_delay [s]")
+    tau = T if delay else float(params.input_delay)
+    m, f = split_delay(tau, T)
+    if m > 1000:
+        raise ValueError(f"input_delay = {tau:g} s is more than 1000 sampling periods [s]")
     hp = plant if plant is not None else held_plant(params, n_modes, residual, model)
-    Ad, Bd = hp.transition(float(T))
-    Ad = Ad.copy()
-    Ad[1, 0] += T  # the controller's running sum I <- I + T x (before the update of x)
-    state_names = hp.state_names
-    if delay:
-        state_names = (*state_names, "V_prev")
-    return SampledLoop(Ad, Bd, hp.Cy, float(T), state_names, bool(delay))
+    n = hp.F.shape[0]
+    if f == 0.0:
+        a1, b_new = hp.transition(T)
+        b_old = np.zeros(n)
+    else:
+        e1, g1 = hp.free(f * T)
+        e2, g2 = hp.free((1.0 - f) * T)
+        a1 = e2 @ hp.J @ e1
+        b_old = e2 @ hp.J @ g1
+        b_new = e2 @ hp.Jv + g2
+    a1 = a1.copy()
+    a1[1, 0] += T  # the controller's running sum I <- I + T x (before the update of x)
+    nb = m + (1 if f > 0 else 0)  # buffered past voltages V_{j-1} .. V_{j-nb}
+    Ad = np.zeros((n + nb, n + nb))
+    Bd = np.zeros(n + nb)
+    Ad[:n, :n] = a1
+    if m == 0:
+        Bd[:n] = b_new  # V_j itself acts (after f T) in this period
+    else:
+        Ad[:n, n + m - 1] = b_new  # V_{j-m}
+    if f > 0:
+        Ad[:n, n + m] += b_old  # V_{j-m-1} on the first part of the period
+    if nb:
+        Bd[n] = 1.0  # the buffer takes V_j ...
+        for i in range(1, nb):
+            Ad[n + i, n + i - 1] = 1.0  # ... and shifts
+    Cy = np.zeros((3, n + nb))
+    Cy[:, :n] = hp.Cy
+    names = (*hp.state_names, *[f"V_prev{i + 1}" for i in range(nb)])
+    return SampledLoop(Ad, Bd, Cy, T, names, bool(tau > 0), tau)
 
 
 @dataclass(frozen=True)

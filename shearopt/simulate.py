@@ -27,7 +27,7 @@ from .metrics import residual_vibration, step_info, tracking_error
 from .model import ModalModel
 from .params import ArmParams, Gains
 from .references import SetPoint, as_reference
-from .sampled import HeldPlant, held_plant
+from .sampled import HeldPlant, held_plant, split_delay
 
 __all__ = ["simulate", "simulate_xy", "Response", "ResponseXY"]
 
@@ -355,33 +355,45 @@ def _sampled(
     lim = params.voltage_limit
     rng = np.random.default_rng(seed)
     noise_v = rng.normal(0.0, noise, n_samp + 1) if noise else np.zeros(n_samp + 1)
-    # evolution over sub-steps i delta, i = 1..n_sub, with V held and no jump
+    # computation delay tau_c = (m + f) T: on [t_j, t_j + f T) the plant still sees
+    # V_{j-m-1}, from t_j + f T on V_{j-m} (see shearopt.sampled.sampled_loop)
+    tau_c = T if delay else float(params.input_delay)
+    m_d, f_d = split_delay(tau_c, T)
     E, G = hp.substeps(delta, n_sub)
     nx = hp.F.shape[0]
-    e_T, g_T = E[-1], G[-1]
     xi = np.zeros(nx)
-    v_prev = 0.0
-    volts = np.empty(n_samp)
+    cmd = np.empty(n_samp)
+    v_old = np.empty(n_samp)
+    v_new = np.empty(n_samp)
     seen = np.empty(n_samp)
     cy = hp.Cy
-    # one period in one product: xi_{j+1} = (e_T J) xi_j + (e_T Jv + g_T) V_j + e_T e_I T e_j
-    a_j = e_T @ hp.J
-    b_j = e_T @ hp.Jv + g_T
-    e_i = e_T[:, 1]
-    pre = np.empty((n_samp, nx))  # state at each sample, before the jump
+    e_T, g_T = E[-1], G[-1]
+    if f_d == 0.0:
+        a_j, b_j = e_T @ hp.J, e_T @ hp.Jv + g_T
+    else:
+        e1, g1 = hp.free(f_d * T)
+        e2, g2 = hp.free((1.0 - f_d) * T)
+        a_j = e2 @ hp.J @ e1
+        b_old_j, b_new_j = e2 @ hp.J @ g1, e2 @ hp.Jv + g2
+    e_i = (e_T if f_d == 0.0 else e2 @ hp.J @ e1)[:, 1]  # the integral is constant in a period
+    pre = np.empty((n_samp, nx))  # state at each sample, before anything changes
     cx, c_int, c_sig = cy[0], cy[1], cy[2]
     for j in range(n_samp):
         pre[j] = xi
         x_j = cx @ xi
         sig = c_sig @ xi + noise_v[j]
         seen[j] = sig
-        v_new = xd_t[j] / c - k1 * (x_j - xd[j]) - k2 * (c_int @ xi) - k * sig
+        v = xd_t[j] / c - k1 * (x_j - xd[j]) - k2 * (c_int @ xi) - k * sig
         if lim is not None:
-            v_new = min(max(v_new, -lim), lim)
-        v_app = v_prev if delay else v_new
-        v_prev = v_new
-        volts[j] = v_app
-        xi = a_j @ xi + b_j * v_app + e_i * (T * (x_j - xd[j]))
+            v = min(max(v, -lim), lim)
+        cmd[j] = v
+        vn = cmd[j - m_d] if j - m_d >= 0 else 0.0
+        vo = cmd[j - m_d - 1] if j - m_d - 1 >= 0 else 0.0
+        v_new[j], v_old[j] = vn, vo
+        if f_d == 0.0:
+            xi = a_j @ xi + b_j * vn + e_i * (T * (x_j - xd[j]))
+        else:
+            xi = a_j @ xi + b_old_j * vo + b_new_j * vn + e_i * (T * (x_j - xd[j]))
         if j % 64 == 63 and not np.all(np.abs(xi) < 1e100):
             raise RuntimeError(
                 f"the sampled loop diverged by t = {tj[j + 1]:.4g} s: it is unstable at "
@@ -392,16 +404,36 @@ def _sampled(
             f"the sampled loop diverged by t = {t_final:.4g} s: it is unstable at "
             f"T = {T:g} s with these gains (see shearopt.sampled.sampled_loop)"
         )
-    # the states just after each jump, and the integral update, vectorized
-    post = pre @ hp.J.T + volts[:, None] * hp.Jv[None, :]
-    post[:, 1] += T * (pre @ cx - xd[:n_samp])
-    # intra-sample outputs: xi(t_j + i delta) = E_i post_j + G_i V_j
-    traj = np.einsum("iab,jb->jia", E, post) + volts[:, None, None] * G[None, :, :]
+    volts = v_new
+    # intra-sample outputs, vectorized: xi(t_j + i delta) from the state after the jump
+    # (f = 0) or piecewise around the switch at t_j + f T (f > 0)
+    bump = np.zeros((n_samp, nx))
+    bump[:, 1] = T * (pre @ cx - xd[:n_samp])
+    offs = delta * np.arange(1, n_sub + 1)
+    if f_d == 0.0:
+        post = pre @ hp.J.T + volts[:, None] * hp.Jv[None, :] + bump
+        traj = np.einsum("iab,jb->jia", E, post) + volts[:, None, None] * G[None, :, :]
+        v_grid = np.repeat(volts, n_sub)
+    else:
+        first = offs <= f_d * T * (1 + 1e-12)
+        traj = np.empty((n_samp, n_sub, nx))
+        start = pre + bump
+        if np.any(first):
+            Ea, Ga = E[first], G[first]
+            traj[:, first] = np.einsum("iab,jb->jia", Ea, start) + v_old[:, None, None] * Ga[None]
+        if np.any(~first):
+            eb = [hp.free(float(o - f_d * T)) for o in offs[~first]]
+            Eb = np.stack([x[0] for x in eb])
+            Gb = np.stack([x[1] for x in eb])
+            mid = start @ e1.T + v_old[:, None] * g1[None, :]
+            post = mid @ hp.J.T + v_new[:, None] * hp.Jv[None, :]
+            traj[:, ~first] = np.einsum("iab,jb->jia", Eb, post) + v_new[:, None, None] * Gb[None]
+        v_grid = np.where(first[None, :], v_old[:, None], v_new[:, None]).ravel()
     traj = traj.reshape(-1, nx)
-    t = (tj[:-1, None] + delta * np.arange(1, n_sub + 1)[None, :]).ravel()
+    t = (tj[:-1, None] + offs[None, :]).ravel()
     t = np.concatenate([[0.0], t])
     traj = np.vstack([np.zeros(nx), traj])
-    v_out = np.concatenate([[volts[0] if n_samp else 0.0], np.repeat(volts, n_sub)])
+    v_out = np.concatenate([[v_grid[0] if n_samp else 0.0], v_grid])
     # the value held on (t_j, t_j + T] is V_j; at t = t_j + T the next one starts
     xd_full = ref(t)[0]
     co = hp.Cout
@@ -409,6 +441,7 @@ def _sampled(
         "mode": "sampled",
         "sample_time": T,
         "delay": bool(delay),
+        "computation_delay": tau_c,
         "noise": noise,
         "seed": seed,
         "n_modes": n_modes,
@@ -426,5 +459,5 @@ def _sampled(
         traj[:, 2],
         xd_full,
         info,
-        {"t": tj[:-1], "shear": seen, "voltage": volts},
+        {"t": tj[:-1], "shear": seen, "voltage": cmd, "applied": v_new},
     )

@@ -41,14 +41,23 @@ def _nonzero(ev: Any) -> Any:
     return ev[np.abs(ev) > 1e-6]
 
 
+def _beam_decay(sp: Any) -> float:
+    """-sup Re over the nonzero eigenvalues and the tail: the decay rate of w in (4) (the
+    two zero eigenvalues are the cart position and its integral, not the beam)."""
+    nz = _nonzero(sp.values)
+    sup = max(float(nz.real.max()), sp.tail.sup_beyond if sp.tail is not None else -np.inf)
+    return -sup
+
+
 def claim1(quick: bool) -> Claim:
     from .exact import exact_spectrum
 
     ks = [0.01, 0.1, 1.0, 10.0, 30.0, 100.0] if not quick else [0.01, 1.0, 30.0, 100.0]
-    rates = {}
+    rates, limits = {}, {}
     for k in ks:
         sp = exact_spectrum(PAPER, Gains(k, 0.0, 0.0), omega_max=3000.0)
-        rates[k] = float(_nonzero(sp.eigenvalues).real.max())
+        rates[k] = -_beam_decay(sp)
+        limits[k] = sp.tail.limit if sp.tail is not None else float("nan")
     all_neg = all(r < 0 for r in rates.values())
     best = min(rates, key=lambda k: rates[k])
     shape = (
@@ -56,17 +65,47 @@ def claim1(quick: bool) -> Claim:
         if best != ks[-1]
         else "it grows with k over the scan"
     )
+    # the same law with the drives the paper does not assume (k = 1, tau = 2 ms)
+    drives = {}
+    for name, p in (
+        ("ideal", PAPER),
+        ("lag 2 ms", PAPER.replace(motor_lag=0.002)),
+        ("torque 10 ms", PAPER.replace(motor="torque", motor_lag=0.01)),
+    ):
+        sp = exact_spectrum(p, Gains(1.0, 0.0, 0.0), omega_max=3000.0)
+        assert sp.tail is not None
+        drives[name] = {
+            "decay_rate": _beam_decay(sp),
+            "tail_form": sp.tail.form,
+            "tail_limit": sp.tail.limit,
+            "law": sp.tail.sentence,
+        }
+    ok_ideal = all_neg and drives["ideal"]["decay_rate"] > 0
+    not_lag = drives["lag 2 ms"]["decay_rate"] <= 0 and drives["lag 2 ms"]["tail_form"] == "zero"
+    lim1 = -PAPER.alpha / (PAPER.servo_gain * 1.0 * PAPER.length)
     return Claim(
         1,
         "The shear-feedback loop (4) is exponentially stable for every k > 0.",
         "Sec. II-B",
-        "exact spectrum of (4) (k1 = k2 = 0; the cart's two zero eigenvalues set aside), |Im| <= 3000 rad/s",
-        "holds" if all_neg else "refuted",
-        {"max_re_by_k": rates, "fastest_k_scanned": best},
-        f"every eigenvalue has Re < 0 for k in {ks}; the slowest decay rate is {-rates[ks[0]]:.3g} 1/s at "
-        f"k = {ks[0]} and {-rates[ks[-1]]:.3g} 1/s at k = {ks[-1]}: {shape} (best of the scan: "
-        f"k = {best}, {-rates[best]:.3g} 1/s). The cart position itself is only marginal (two "
-        "zero eigenvalues): (4) stabilises w, not x.",
+        "exact spectrum of (4) (k1 = k2 = 0; the cart's two zero eigenvalues set aside), "
+        "|Im| <= 3000 rad/s, and the asymptotic law of the modes beyond (shearopt.spectrum); "
+        "the same for a lagged and a torque drive",
+        "holds, qualified" if ok_ideal and not_lag else ("holds" if ok_ideal else "refuted"),
+        {
+            "max_re_by_k": rates,
+            "tail_limit_by_k": limits,
+            "fastest_k_scanned": best,
+            "drives": drives,
+        },
+        f"with the paper's ideal velocity servo every eigenvalue has Re < 0 for k in {ks}, and the "
+        f"high modes level off at Re -> -alpha/(c k l) ({lim1:.4g} 1/s at k = 1, tail law checked "
+        f"on roots of F up to n = 400): exponentially stable; the slowest decay rate is "
+        f"{-rates[ks[0]]:.3g} 1/s at k = {ks[0]} and {-rates[ks[-1]]:.3g} 1/s at k = {ks[-1]}: "
+        f"{shape} (best of the scan: k = {best}, {-rates[best]:.3g} 1/s). It does NOT hold with a "
+        f"drive lag: Re lambda_n = -2 c k / (sqrt(alpha) tau^2 l omega_n) -> 0, so the decay rate "
+        f"is {drives['lag 2 ms']['decay_rate']:.3g} (every mode decays, not exponentially); with a "
+        "torque drive shear feedback gives no damping at all. The cart position itself is only "
+        "marginal (two zero eigenvalues): (4) stabilises w, not x.",
     )
 
 

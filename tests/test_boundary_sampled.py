@@ -116,7 +116,7 @@ def test_critical_gain_converged_and_damping_needed(paper):
 
 def test_delay_adds_a_state(paper):
     lp = sampled_loop(paper, 0.008, 4, delay=True)
-    assert lp.state_names[-1] == "V_prev"
+    assert lp.state_names[-1] == "V_prev1" and lp.computation_delay == 0.008
     assert lp.closed_loop(Gains(0.1, 79.2, 0.5)).shape[0] == len(lp.state_names)
     with pytest.raises(ValueError, match="sample_time"):
         sampled_loop(paper, 0.0, 4)

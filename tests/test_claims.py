@@ -11,10 +11,17 @@ def quick_claims():
 
 
 def test_claim1_exponential_stability(quick_claims):
+    """Holds for the paper's ideal servo (high modes level off at -alpha/(c k l)), not for
+    a drive lag (Re lambda_n -> 0), none for a torque drive: 'holds, qualified'."""
     c = quick_claims[1]
-    assert c.verdict == "holds"
+    assert c.verdict == "holds, qualified"
     rates = c.numbers["max_re_by_k"]
     assert all(r < 0 for r in rates.values())
+    d = c.numbers["drives"]
+    assert d["ideal"]["tail_form"] == "constant" and d["ideal"]["decay_rate"] > 0
+    assert d["ideal"]["tail_limit"] == pytest.approx(-78.91 / (0.0925 * 1.0 * 0.6), rel=1e-12)
+    assert d["lag 2 ms"]["tail_form"] == "zero" and d["lag 2 ms"]["decay_rate"] == 0.0
+    assert d["torque 10 ms"]["decay_rate"] <= 0.0
     # first-order perturbation of mode 1 at small k: q_tt + omega^2 q = -gamma x_tt with
     # x_t = -c k phi3(0) q and phi3(0) = -gamma omega^2 / alpha (phi3 = third derivative)
     # give Re(lambda_1) = -c k gamma_1^2 omega_1^2 / (2 alpha); gamma_1 by quadrature.

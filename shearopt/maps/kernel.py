@@ -115,8 +115,8 @@ def prepare(cfg: MapConfig) -> _Prepared:
         m0, mg = loop.affine()
         mq = np.zeros((3, 3) + m0.shape)
         names = loop.state_names
-        fn = SampledLoopFunction.of(loop.Ad, loop.Bd, loop.Cy, loop.state_names, loop.delay)
-        fn2 = SampledLoopFunction.of(loop2.Ad, loop2.Bd, loop2.Cy, loop2.state_names, loop2.delay)
+        fn = SampledLoopFunction.of(loop.Ad, loop.Bd, loop.Cy, loop.state_names, False)
+        fn2 = SampledLoopFunction.of(loop2.Ad, loop2.Bd, loop2.Cy, loop2.state_names, False)
         b = modal_damping(p, fine.coef.omega[cfg.n_modes : cfg.n_check])
         tail_rho = float(np.exp(-T * b.min() / 2)) if b.size else 1.0
     # Diagonal scaling: lengths by l, modal q by omega (blocks read [0, omega; -omega, ...]).

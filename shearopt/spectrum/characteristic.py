@@ -134,16 +134,32 @@ class Loop:
             return np.ones_like(s)
         return np.exp(-s * self.delay)
 
-    def row(self, s: ComplexArray, part: str = "all") -> tuple[ComplexArray, ComplexArray]:
+    def row_scale(self, s: ComplexArray) -> NDArray[Any]:
+        """log of the factor the control row is divided by: max(0, -Re(s) tau_d), so that
+        e^{-s tau_d} never overflows (F is linear in the row). [-]"""
+        if self.delay == 0:
+            return np.zeros(np.shape(s))
+        return np.maximum(0.0, -np.real(s) * self.delay)
+
+    def row(
+        self, s: ComplexArray, part: str = "all", scaled: bool = False
+    ) -> tuple[ComplexArray, ComplexArray]:
         """(P, G) of the control row P X + G S[U] = 0, or the coefficient of one gain
-        (``part`` in '0', 'k', 'k1', 'k2'): F is affine in the gains."""
-        e = self.c * self.delay_factor(s)
+        (``part`` in '0', 'k', 'k1', 'k2'): F is affine in the gains. With ``scaled``
+        both are divided by exp(row_scale(s))."""
+        if scaled and self.delay > 0:
+            ls = self.row_scale(s)
+            e = self.c * np.exp(-s * self.delay - ls)
+            pd = self.drive_poly(s) * np.exp(-ls)
+        else:
+            e = self.c * self.delay_factor(s)
+            pd = self.drive_poly(s)
         gs = s * s if self.rate else s
         zero = np.zeros_like(s)
         if part == "all":
-            return self.drive_poly(s) + e * (self.k1 * s + self.k2), e * self.k * gs
+            return pd + e * (self.k1 * s + self.k2), e * self.k * gs
         if part == "0":
-            return self.drive_poly(s), zero
+            return pd, zero
         if part == "k1":
             return e * s, zero
         if part == "k2":
@@ -231,7 +247,7 @@ def _krylov_matrix(loop: Loop, s: ComplexArray, part: str = "all") -> ComplexArr
     m[..., 1, :] = np.stack(
         [-lam * K2 - mt * lam * K1, -lam * K4 - mt * lam * K3, stiff * K1 - mt * lam * K4], -1
     )
-    P, G = loop.row(s, part)
+    P, G = loop.row(s, part, scaled=True)
     sig = _signal_krylov(loop, b, b4)
     m[..., 2, :] = np.stack([P + G * sig[0], G * sig[1], G * sig[2]], axis=-1)
     return m
@@ -247,7 +263,9 @@ def _det3(m: ComplexArray) -> ComplexArray:
 
 def F_krylov(loop: Loop, s: ComplexArray, part: str = "all") -> ComplexArray:
     """F(s) in the Krylov form (accurate while |beta l| is moderate)."""
-    return _det3(_krylov_matrix(loop, np.asarray(s, dtype=complex), part))
+    s = np.asarray(s, dtype=complex)
+    with np.errstate(over="ignore"):
+        return _det3(_krylov_matrix(loop, s, part)) * np.exp(loop.row_scale(s))
 
 
 def exponential_system(
@@ -276,7 +294,7 @@ def exponential_system(
     m[..., 1, :4] = basis(0.0, 1)
     m[..., 2, :4] = basis(length, 2)
     m[..., 3, :4] = stiff * basis(length, 3) - mt * lam * basis(length, 0)
-    P, G = loop.row(s, part)
+    P, G = loop.row(s, part, scaled=True)
     if loop.signal == "shear":
         sig = basis(0.0, 3)
     elif loop.signal == "strain":
@@ -292,7 +310,7 @@ def exponential_system(
             vand = vand * (y[..., j] - y[..., i])
     expo = np.sum(rho * r0, axis=-1)
     det_t = vand * np.exp(1j * expo.imag) / 256.0
-    return m, rho, det_t, expo.real
+    return m, rho, det_t, expo.real + loop.row_scale(s)
 
 
 def F_exponential(
@@ -312,7 +330,8 @@ def F_scaled(loop: Loop, s: ComplexArray, part: str = "all") -> tuple[ComplexArr
     g = np.empty(s.shape, dtype=complex)
     m = np.zeros(s.shape)
     if np.any(~big):
-        g[~big] = F_krylov(loop, s[~big], part)
+        g[~big] = _det3(_krylov_matrix(loop, s[~big], part))
+        m[~big] = loop.row_scale(s[~big])
     if np.any(big):
         g[big], m[big] = F_exponential(loop, s[big], part)
     return g, m
@@ -373,7 +392,7 @@ def sensor_response(loop: Loop, s: ComplexArray) -> ComplexArray:
         me, _, _, _ = exponential_system(loop, s[big], "k")
         # rows 0-3 with X = 1: M[:4, :4] c = -M[:4, 4]; S = row-4 coefficients . c / G
         c_amp = np.linalg.solve(me[:, :4, :4], -me[:, :4, 4][..., None])[..., 0]
-        gk = loop.row(s[big], "k")[1]
+        gk = loop.row(s[big], "k", scaled=True)[1]
         out[big] = np.sum(me[:, 4, :4] * c_amp, axis=-1) / gk
     return out.reshape(shp)
 

@@ -91,9 +91,27 @@ def pde_tail(params: ArmParams, gains: Gains, n_from: int) -> Tail | None:
     except ValueError:
         return None
     if p.input_delay > 0:
-        from .exact import _tail
+        from ..delay import high_frequency_gain
 
-        return _tail(loop, p.replace(damping_ratio=0.0), _omega_of(p, n_from))
+        hf = high_frequency_gain(p, gains)
+        if hf["limsup"] >= 1.0:
+            return Tail(
+                "delay_unstable",
+                float("inf"),
+                float("inf"),
+                n_from,
+                "Re ~ ln|L(i omega)| / tau_d",
+                "the input delay destabilises the high modes: limsup |L(i omega)| = "
+                f"{hf['limsup']:.3g} >= 1 (Logemann-Rebarber-Weiss), so Re lambda -> +infinity "
+                "along a chain of delay roots",
+                {},
+                {"loop_gain": {k: v for k, v in hf.items() if k != "peaks"}},
+            )
+        if zeta == 0:
+            from .exact import _tail
+
+            return _tail(loop, p, _omega_of(p, n_from))
+        loop = Loop.of(p.replace(damping_ratio=0.0, input_delay=0.0), gains)
     t = tail_law(loop, max(3, n_from))
     if zeta == 0:
         return t

@@ -37,13 +37,7 @@ from numpy.typing import NDArray
 
 from .. import _validate as check
 from ..params import ArmParams, Gains
-from .asymptotics import (
-    FarField,
-    Tail,
-    far_field_radius,
-    high_frequency_loop_gain,
-    tail_law,
-)
+from .asymptotics import FarField, Tail, far_field_radius, tail_law
 from .characteristic import F_scaled, Loop
 from .result import DEFAULT_TOLERANCE, Spectrum
 
@@ -243,67 +237,92 @@ def _clean(
     return arr
 
 
-def _split(box: tuple[float, float, float, float]) -> list[tuple[float, float, float, float]]:
-    """Two halves: in log scale along Re where the box is far from the imaginary axis."""
+Box = tuple[float, float, float, float]
+
+
+def _split(box: Box, known: ComplexArray, attempt: int = 0) -> list[Box]:
+    """Two halves (in log scale along Re where the box is far from the imaginary axis),
+    the cut placed away from the known roots (a zero on a cut breaks the count)."""
     re0, re1, im0, im1 = box
-    w_re = re1 - re0
-    if re0 > 0 and re1 / re0 > 2.0:
-        cut = math.sqrt(re0 * re1)
-    elif re1 < 0 and re0 / re1 > 2.0:
-        cut = -math.sqrt(re0 * re1)
-    elif re0 < 0 < re1 and w_re > 2 * (im1 - im0):
-        cut = 0.0 if min(-re0, re1) > 0.1 * w_re else 0.5 * (re0 + re1)
+    w_re, w_im = re1 - re0, im1 - im0
+    along_re = w_re >= w_im or (re0 > 0 and re1 / re0 > 4.0) or (re1 < 0 and re0 / re1 > 4.0)
+    if along_re:
+        if re0 > 0 and re1 / re0 > 2.0:
+            base, span = math.sqrt(re0 * re1), 0.25 * (math.sqrt(re0 * re1) - re0)
+        elif re1 < 0 and re0 / re1 > 2.0:
+            base, span = -math.sqrt(re0 * re1), 0.25 * (re1 + math.sqrt(re0 * re1))
+        else:
+            base, span = 0.5 * (re0 + re1), 0.2 * w_re
+        coord = known.real
     else:
-        cut = None
-    if cut is not None and w_re >= (im1 - im0):
-        cut += 1e-7 * w_re * math.pi  # avoid an exactly symmetric cut through a root
+        base, span = 0.5 * (im0 + im1), 0.2 * w_im
+        coord = known.imag
+    cands = base + span * np.array([0.0, 0.11, -0.13, 0.29, -0.31, 0.47, -0.43, 0.61])
+    cands = np.roll(cands, -attempt)
+    lo, hi = (re0, re1) if along_re else (im0, im1)
+    cands = cands[(cands > lo) & (cands < hi)]
+    if coord.size:
+        dist = np.array([np.min(np.abs(coord - c)) for c in cands])
+        cut = float(cands[np.argmax(dist)]) if attempt == 0 else float(cands[0])
+    else:
+        cut = float(cands[0])
+    if along_re:
         return [(re0, cut, im0, im1), (cut, re1, im0, im1)]
-    mid = 0.5 * (im0 + im1) + 1e-7 * (im1 - im0) * math.e
-    return [(re0, re1, im0, mid), (re0, re1, mid, im1)]
+    return [(re0, re1, im0, cut), (re0, re1, cut, im1)]
+
+
+def _inside(z: ComplexArray, box: Box) -> ComplexArray:
+    return np.asarray(
+        (z.real >= box[0]) & (z.real <= box[1]) & (z.imag >= box[2]) & (z.imag <= box[3])
+    )
 
 
 def _search(
     loop: Loop,
-    box: tuple[float, float, float, float],
+    box: Box,
     disc: tuple[float, float] | None,
     known: ComplexArray,
     rtol: float,
     depth: int = 0,
 ) -> list[complex]:
-    """Zeros in ``box`` that ``known`` lacks, by counting and subdividing."""
-    inside = known[
-        (known.real >= box[0])
-        & (known.real <= box[1])
-        & (known.imag >= box[2])
-        & (known.imag <= box[3])
-    ]
-    n = _count(loop, box, disc)
-    if n <= inside.size:
+    """Zeros in ``box`` that ``known`` lacks: count by the argument principle, try
+    Newton from points of the box, else split it (cuts away from known roots)."""
+    missing = _count(loop, box, disc) - int(np.sum(_inside(known, box)))
+    if missing <= 0:
         return []
-    size = max(box[1] - box[0], box[3] - box[2])
-    center = complex(0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3]))
-    if depth > 60 or size < 1e-6 * max(abs(center), 1.0):
-        starts = center + size * np.array([0, 0.3, -0.3, 0.3j, -0.3j])
-        roots, last = _newton(loop, starts, rtol)
-        ok = (last <= 1e-8 * np.maximum(np.abs(roots), 1.0)) & np.isfinite(roots)
-        return [complex(r) for r in roots[ok]]
-    found: list[complex] = []
-    for sub in _split(box):
-        found += _search(
-            loop, sub, disc, np.concatenate([known, np.array(found, complex)]), rtol, depth + 1
-        )
-        if len(found) >= n - inside.size:
-            break
-    if not found:
-        # try Newton from a spread of points before giving up on this box
-        starts = center + 0.5 * size * (
-            np.random.default_rng(depth).uniform(-1, 1, 16)
-            + 1j * np.random.default_rng(depth + 1).uniform(-1, 1, 16)
-        )
-        roots, last = _newton(loop, starts, rtol)
-        ok = (last <= 1e-8 * np.maximum(np.abs(roots), 1.0)) & np.isfinite(roots)
-        found = [complex(r) for r in roots[ok]]
-    return found
+    re0, re1, im0, im1 = box
+    xs = np.array([0.5, 0.25, 0.75, 0.1, 0.9])
+    pts = [complex(re0 + a * (re1 - re0), im0 + b * (im1 - im0)) for a in xs for b in xs]
+    roots, last = _newton(loop, np.array(pts), rtol)
+    ok = (last <= 1e-8 * np.maximum(np.abs(roots), 1.0)) & np.isfinite(roots) & _inside(roots, box)
+    new: list[complex] = []
+    for r, st in zip(roots[ok], last[ok]):
+        # the same root when closer than its own Newton uncertainty allows
+        tol = max(1e-7 * max(abs(r), 1e-3), 1e3 * st)
+        if np.all(np.abs(known - r) > tol) and all(abs(r - o) > tol for o in new):
+            new.append(complex(r))
+    if len(new) >= missing:
+        return new
+    if depth > 48:
+        raise RuntimeError(f"exact_spectrum: could not isolate the zeros counted in {box}")
+    known2 = np.concatenate([known, np.array(new, complex)])
+    for attempt in range(4):
+        try:
+            found = list(new)
+            for sub in _split(box, known2, attempt):
+                found += _search(
+                    loop,
+                    sub,
+                    disc,
+                    np.concatenate([known, np.array(found, complex)]),
+                    rtol,
+                    depth + 1,
+                )
+            return found
+        except RuntimeError as exc:
+            if "contour" not in str(exc) or attempt == 3:
+                raise
+    return list(new)
 
 
 # ------------------------------------------------------------------------ the entry
@@ -438,10 +457,10 @@ def _tail(loop: Loop, params: ArmParams, omega_max: float) -> Tail:
         3, int(math.floor(math.sqrt(omega_max / math.sqrt(loop.alpha)) * loop.length / math.pi)) - 1
     )
     if loop.delay > 0:
-        hf = high_frequency_loop_gain(
-            Loop.of(params.replace(input_delay=0.0), Gains(loop.k, loop.k1, loop.k2))
-        )
-        if not hf["robust"]:
+        from ..delay import high_frequency_gain
+
+        hf = high_frequency_gain(params, Gains(loop.k, loop.k1, loop.k2))
+        if hf["limsup"] >= 1.0:
             return Tail(
                 "delay_unstable",
                 float("inf"),
@@ -452,7 +471,7 @@ def _tail(loop: Loop, params: ArmParams, omega_max: float) -> Tail:
                 f"limsup |L(i omega)| = {hf['limsup']:.3g} > 1 (Logemann-Rebarber-Weiss), so "
                 "Re lambda -> +infinity along a chain of delay roots",
                 {},
-                {"loop_gain": hf},
+                {"loop_gain": {k: v for k, v in hf.items() if k != "peaks"}},
             )
     return tail_law(loop, n_from)
 
