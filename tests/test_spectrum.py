@@ -213,9 +213,14 @@ def test_kelvin_voigt_accumulation_point():
     sp = exact_spectrum(p, G, omega_max=2000.0)
     assert sp.tail.extra["accumulation_point"] == pytest.approx(-1000.0)
     assert sp.decay_rate <= 1000.0
-    assert sp.info["excluded_disc"][0] == pytest.approx(-1000.0)
-    # overdamped modes: real roots left of the accumulation point
-    assert np.any(sp.real() < -1000.0)
+    assert sp.region[0] == pytest.approx(-999.0)  # the default window stops right of it
+    # asked further left: a disc around -1/eta is excluded, and the overdamped modes'
+    # real roots left of the accumulation point are found
+    far = exact_spectrum(p, G, omega_max=2000.0, real_min=-3000.0)
+    assert far.info["excluded_disc"][0] == pytest.approx(-1000.0)
+    assert np.any(far.real() < -1000.0)
+    common = far.values[far.values.real > sp.region[0]]
+    np.testing.assert_allclose(np.sort_complex(common), np.sort_complex(sp.values), rtol=1e-12)
 
 
 def test_far_field_radius_bounds_the_asymptotic_roots():

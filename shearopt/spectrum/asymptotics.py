@@ -462,40 +462,43 @@ def tail_law(loop: Loop, n_from: int = 8, n_max: float = 3000.0) -> Tail:
     finite = np.isfinite(re)
     re_f = re[finite]
     n_f = n_all[finite]
-    # what Re s resolves at |s| in double precision (Re/|s| ~ 1e-17 is still resolved by
-    # the chain equation; measured against the closed forms up to n ~ 1e4)
-    noise = 1e-15 * np.abs(s[finite])
-    sup = float(np.max(re_f)) if re_f.size else float("nan")
-    late = n_f >= n_max / 3
-    tail_re = re_f[late]
-    om = np.abs(s[finite][late].imag)
+    # What Re s resolves at |s| in double precision: values below 1e-14 |s| are noise
+    # (measured: the lag law -2 c k / (sqrt(alpha) tau^2 l omega_n) is followed to 2 % at
+    # Re / |s| ~ 1e-17, and sign errors appear near 1e-15).
+    noise = 1e-14 * np.abs(s[finite])
+    rel = np.abs(re_f) > noise
+    re_r, n_r = re_f[rel], n_f[rel]
+    om_r = np.abs(s[finite][rel].imag)
+    sup = float(np.max(re_r)) if re_r.size else 0.0
+    faded = re_r.size > 0 and n_r.max() < n_f.max()  # the chain drops below the noise
     if loop.eta > 0 and np.any(np.abs(s.imag) < 1e-6 * np.abs(s)):
         form, limit = "minus_infinity", float("-inf")
-    elif re_f.size and np.all(np.abs(re_f) <= noise):
+    elif re_r.size == 0:
         form, limit, sup = "zero", 0.0, 0.0  # a conservative chain: Re = 0 to round-off
-    elif tail_re.size < 3:
-        form, limit = "oscillating", float("nan")
     else:
-        slope = np.polyfit(np.log(om), np.log(np.abs(tail_re) + 1e-300), 1)[0]
-        spread = np.ptp(tail_re) / max(np.max(np.abs(tail_re)), 1e-300)
+        late = n_r >= n_r.max() / 3
+        tail_re, om = re_r[late], om_r[late]
+        if tail_re.size < 3:
+            slope, spread = (-1.0 if faded else 0.0), 1.0
+        else:
+            slope = np.polyfit(np.log(om), np.log(np.abs(tail_re) + 1e-300), 1)[0]
+            spread = np.ptp(tail_re) / max(np.max(np.abs(tail_re)), 1e-300)
         if slope > 0.3 and np.all(tail_re > 0):
             form, limit = "plus_infinity", float("inf")
         elif slope > 0.3 and np.all(tail_re < 0):
             form, limit = "minus_infinity", float("-inf")
         elif slope > 0.3:
             form, limit = "oscillating", float("nan")
-        elif slope < -0.3 and np.all(tail_re < 0):
+        elif (slope < -0.3 or faded) and np.all(tail_re < 0):
             form, limit = "zero", 0.0
-        elif spread < 0.05:
+        elif spread < 0.05 and not faded:
             form, limit = "constant", float(tail_re[-1])
         else:
             form, limit = "oscillating", float("nan")
     if form == "plus_infinity":
         sup = float("inf")
     if form == "zero":
-        # Re -> 0 from below: sup = 0 (attained in the limit) unless a mode is clearly above
-        clear = re_f[re_f > noise]
-        sup = float(max(0.0, clear.max())) if clear.size else 0.0
+        sup = max(sup, 0.0)  # Re -> 0 from below: attained in the limit
     if loop.eta > 0:
         sup = max(sup, -1.0 / loop.eta)
     words = {

@@ -11,8 +11,9 @@ Completeness, without a guessed window:
    |Im s| <= omega_max, on either side of the imaginary axis, for the actual
    parameters and gains (every sensor, drive, payload, controller, damping model
    and delay). With Kelvin-Voigt damping the left strip holds a real chain going
-   to -infinity and the accumulation point -1/eta; there the window's left edge
-   is 2/eta left of it and a small disc around -1/eta is excluded.
+   to -infinity and the accumulation point -1/eta; there the default window stops
+   0.1 % right of -1/eta (with an explicit real_min further left, a small disc around
+   -1/eta is excluded instead).
 2. The zeros inside the rectangle [re_min, re_max] x [-omega_max, omega_max] (minus
    the disc) are counted by the argument principle on its boundary (adaptive
    sampling until every phase increment is below 0.6 rad).
@@ -96,21 +97,33 @@ def _newton(
 
 # ------------------------------------------------------------------ argument principle
 def _phase_walk(loop: Loop, path: Any, t: NDArray[Any], max_step: float) -> float:
-    """Total change of arg F along z = path(t), t ascending, refined adaptively."""
+    """Total change of arg F along z = path(t), t ascending, refined adaptively until
+    every increment is below ``max_step``, then verified against a grid with every
+    interval halved (an increment close to 2 pi would alias to a small one and lose a
+    turn; halving exposes it), until two grids agree."""
     t = np.unique(np.clip(t, 0.0, 1.0))
-    for _ in range(60):
-        z = path(t)
-        g, _m = F_scaled(loop, z)
-        if not np.all(np.isfinite(g)) or np.any(g == 0):
-            raise RuntimeError("argument principle: a zero lies on the contour")
-        dphi = np.angle(g[1:] / g[:-1])
-        bad = np.abs(dphi) > max_step
-        if not np.any(bad):
-            return float(np.sum(dphi))
-        t = np.sort(np.concatenate([t, 0.5 * (t[:-1] + t[1:])[bad]]))
-        if t.size > 4_000_000:
-            break
-    raise RuntimeError("argument principle: a zero lies on or too near the contour")
+    total = None
+    for _ in range(8):
+        for _ in range(60):
+            z = path(t)
+            g, _m = F_scaled(loop, z)
+            if not np.all(np.isfinite(g)) or np.any(g == 0):
+                raise RuntimeError("argument principle: a zero lies on the contour")
+            dphi = np.angle(g[1:] / g[:-1])
+            bad = np.abs(dphi) > max_step
+            if not np.any(bad):
+                break
+            t = np.sort(np.concatenate([t, 0.5 * (t[:-1] + t[1:])[bad]]))
+            if t.size > 4_000_000:
+                raise RuntimeError("argument principle: a zero lies on or too near the contour")
+        else:
+            raise RuntimeError("argument principle: a zero lies on or too near the contour")
+        new = float(np.sum(dphi))
+        if total is not None and abs(new - total) < 1e-6:
+            return new
+        total = new
+        t = np.sort(np.concatenate([t, 0.5 * (t[:-1] + t[1:])]))
+    raise RuntimeError("argument principle: the phase of F does not settle on the contour")
 
 
 def _edge_grid(a: float, b: float, scale: float) -> NDArray[Any]:
@@ -381,9 +394,14 @@ def exact_spectrum(
     ff = far_field_radius(loop, omega_max)
     disc = None
     if loop.eta > 0:
+        # Kelvin-Voigt: s = -1/eta is an accumulation point, and left of it a chain of
+        # real roots goes to -infinity. The default window stops 0.1 % right of it (the
+        # roots near it come from the left); a real_min further left keeps a small disc
+        # around it out of the window.
         acc = -1.0 / loop.eta
-        disc = (acc, min(0.05 / loop.eta, 0.5 * omega_max))
-        default_min = acc - 2.0 / loop.eta
+        default_min = acc * (1.0 - 1e-3)
+        if real_min is not None and real_min < acc:
+            disc = (acc, min(0.05 / loop.eta, 0.5 * omega_max))
     else:
         default_min = -ff.radius
     re0 = default_min if real_min is None else check.real("real_min", real_min, "s^-1")
@@ -391,7 +409,7 @@ def exact_spectrum(
     if not re0 < 0 < re1:
         raise ValueError("real_min must be < 0 < real_max [s^-1]")
     box = (re0, re1, -omega_max, omega_max)
-    proven = (re1 >= ff.radius) and (loop.eta > 0 or re0 <= -ff.radius)
+    proven = (re1 >= ff.radius) and (re0 <= (default_min if loop.eta > 0 else -ff.radius))
 
     guesses = [_modal_guesses(params, gains, omega_max), _real_axis_guesses(loop, re0, re1)]
     if tail:

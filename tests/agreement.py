@@ -1,0 +1,146 @@
+"""Random loops over the parameter space and the three-method agreement check, shared by
+``tests/test_agreement.py`` (a few dozen cases) and ``benchmarks/bench_agreement.py``
+(a thousand).
+
+The oracle is ``tests/oracle/collocation.py``: Chebyshev collocation of the closed-loop
+pencil in integral form, written from ``tests/oracle/PDE_SPEC.md`` alone, without
+reading shearopt (an independent method: a polynomial eigenproblem with a drift
+check, where shearopt finds zeros of a characteristic determinant).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from shearopt import ArmParams, Gains, ModalModel, exact_spectrum
+from shearopt.fem import FEMModel
+
+from .oracle.collocation import collocation_spectrum
+
+
+def random_case(rng: np.random.Generator) -> tuple[ArmParams, Gains]:
+    """One loop: other arms, both sensors, every drive and controller, payload 0-5, drive
+    lag 0-10 ms, both exact damping models, gains of both signs over decades."""
+    alpha = float(10 ** rng.uniform(math.log10(20), math.log10(300)))
+    length = float(rng.uniform(0.3, 1.5))
+    c = float(10 ** rng.uniform(-1.7, -0.3))
+    eps = float(rng.uniform(0.005, 0.03) * length)
+    sensor = str(rng.choice(["point", "gauges"]))
+    drive = str(rng.choice(["ideal", "lag", "torque"], p=[0.4, 0.4, 0.2]))
+    tau = 0.0 if drive == "ideal" else float(rng.uniform(0.5e-3, 10e-3))
+    controller = str(rng.choice(["shear", "strain", "shear_rate"], p=[0.7, 0.15, 0.15]))
+    if controller == "shear_rate" and drive == "ideal":
+        controller = "shear"
+    payload = float(rng.uniform(0, 5)) if rng.random() < 0.5 else 0.0
+    u = rng.random()
+    visc = float(10 ** rng.uniform(-1, 1.5)) if u < 0.25 else 0.0
+    kv = float(10 ** rng.uniform(-6, -4)) if 0.25 <= u < 0.5 else 0.0
+    p = ArmParams(
+        alpha=alpha,
+        length=length,
+        servo_gain=c,
+        gauge_spacing=eps,
+        sensor=sensor,
+        controller=controller,
+        motor="torque" if drive == "torque" else "velocity",
+        motor_lag=tau,
+        payload_ratio=payload,
+        viscous_damping=visc,
+        kelvin_voigt=kv,
+    )
+    sign = 1.0 if rng.random() < 0.75 else -1.0
+    k = sign * float(10 ** rng.uniform(-2.5, 1.0))
+    if controller == "shear_rate":
+        k *= tau
+    k1 = 0.0 if rng.random() < 0.1 else float(10 ** rng.uniform(0, 3)) * (-1 if rng.random() < 0.1 else 1)
+    k2 = 0.0 if rng.random() < 0.1 else float(10 ** rng.uniform(-2, 2)) * (-1 if rng.random() < 0.1 else 1)
+    return p, Gains(k, k1, k2)
+
+
+@dataclass
+class Agreement:
+    """Worst disagreements of one case (relative, in the comparison window)."""
+
+    collocation: float = 0.0  # exact vs collocation, both ways
+    modal: float = 0.0  # resolved modal values vs exact roots
+    fem: float = 0.0
+    modal_missed: float = 0.0  # the lowest two exact modes that the modal model leaves unresolved
+    verdicts: dict[str, str] = field(default_factory=dict)
+    n_compared: int = 0
+
+
+def _dist(a: np.ndarray, b: np.ndarray, floor: float) -> float:
+    """max over a of min |a - b| / max(|a|, floor) (0 if a is empty, inf if b is)."""
+    if a.size == 0:
+        return 0.0
+    if b.size == 0:
+        return math.inf
+    d = np.abs(a[:, None] - b[None, :]).min(axis=1) / np.maximum(np.abs(a), floor)
+    return float(d.max())
+
+
+def compare(p: ArmParams, g: Gains, fem: bool = True) -> Agreement:
+    """Exact vs collocation vs modal (N = 32) vs FEM (64 elements) on one loop."""
+    om0 = math.sqrt(p.alpha) / p.length**2
+    omega_max = 1.2 * om0 * (4.5 * math.pi) ** 2  # about five modes
+    ex = exact_spectrum(p, g, omega_max=omega_max)
+    # collocation at 40 points resolves |s| up to about 500 omega0
+    radius = min(omega_max, 400.0 * om0)
+
+    def window(v: np.ndarray, r: float) -> np.ndarray:
+        keep = np.abs(v) <= r
+        if p.kelvin_voigt > 0:  # the accumulation point and its neighbours
+            keep &= np.abs(v + 1.0 / p.kelvin_voigt) > 0.3 / p.kelvin_voigt
+        return v[keep]
+
+    col = collocation_spectrum(
+        p.alpha,
+        p.length,
+        p.servo_gain,
+        g.k,
+        g.k1,
+        g.k2,
+        sensor=p.sensor,
+        gauge_spacing=p.gauge_spacing,
+        controller=p.controller,
+        motor=p.motor,
+        motor_lag=p.motor_lag,
+        payload_ratio=p.payload_ratio,
+        viscous_damping=p.viscous_damping,
+        kelvin_voigt=p.kelvin_voigt,
+        n_points=40,
+    )
+    floor = 1e-3 * om0
+    exw = window(ex.values, 0.9 * radius)
+    out = Agreement()
+    out.collocation = max(
+        _dist(exw, window(col, radius), floor), _dist(window(col, 0.9 * radius), window(ex.values, radius), floor)
+    )
+    out.n_compared = int(exw.size)
+    out.verdicts["exact"] = ex.verdict
+    sm = ModalModel(p, 32).spectrum(g)
+    res = sm.values[sm.resolved]
+    out.modal = _dist(window(res[np.abs(res.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor)
+    out.modal_missed = _dist(ex.oscillatory(2), res, floor)
+    out.verdicts["modal"] = sm.verdict
+    if fem and p.controller != "shear_rate":
+        sf = FEMModel(p, 64).spectrum(g)
+        rf = sf.values[sf.resolved]
+        out.fem = _dist(window(rf[np.abs(rf.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor)
+        out.verdicts["fem"] = sf.verdict
+    return out
+
+
+def summary(results: list[Agreement]) -> dict[str, Any]:
+    return {
+        "cases": len(results),
+        "worst_collocation": max(r.collocation for r in results),
+        "worst_modal": max(r.modal for r in results),
+        "worst_modal_missed": max(r.modal_missed for r in results),
+        "worst_fem": max(r.fem for r in results),
+        "verdict_disagreements": sum(len(set(r.verdicts.values())) > 1 for r in results),
+    }
