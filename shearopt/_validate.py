@@ -69,9 +69,9 @@ def integer(
         raise ValueError(
             f"{name} must be an integer [{unit}], got {value!r} ({type(value).__name__})"
         )
-    if not math.isfinite(float(value)) or int(value) != value:
+    if not math.isfinite(float(value)) or int(value) != value:  # type: ignore[call-overload]
         raise ValueError(f"{name} must be an integer [{unit}], got {value!r}")
-    out = int(value)
+    out = int(value)  # type: ignore[call-overload]
     if lo is not None and out < lo:
         raise ValueError(f"{name} must be an integer >= {lo} [{unit}], got {value!r}")
     if hi is not None and out > hi:

@@ -459,7 +459,7 @@ def small_delay_analysis(
     p0 = params.replace(input_delay=0.0, voltage_limit=None)
     stable0 = _stable_at_zero(p0, gains)
     hf = high_frequency_gain(p0, gains)
-    track = []
+    track: list[dict[str, Any]] = []
     for tau in taus:
         re, root = _max_re_with_delay(p0, gains, float(tau))
         track.append({"tau": float(tau), "max_re": re, "root": [root.real, root.imag]})

@@ -516,7 +516,10 @@ class FEMModel:
 
 
 def fem_held_plant(fem: FEMModel) -> Any:
-    """The FEM arm with the ideal velocity servo as a sampled-data plant
+    """The FEM arm as a sampled-data plant. Ideal velocity servo: as below; a lagged
+    velocity drive or a torque drive: :func:`_fem_held_plant_drive`.
+
+    With the ideal velocity servo, the plant
     (:class:`shearopt.sampled.HeldPlant`), in the mesh's modal coordinates: between
     samples the cart velocity is held (x_tt = 0: the sensors read a . eta plus the
     drag term gamma d v); at a sample it jumps to c V and the arm gets the impulse
@@ -527,9 +530,7 @@ def fem_held_plant(fem: FEMModel) -> Any:
 
     p = fem.params
     if not p.ideal_servo:
-        raise ValueError(
-            "fem_held_plant: only the ideal velocity servo (motor_lag = 0 [s]) is discretized"
-        )
+        return _fem_held_plant_drive(fem)
     sens = fem.sensors()
     om, _ = fem.structural_modes()
     pf = fem._pf
@@ -576,3 +577,66 @@ def fem_held_plant(fem: FEMModel) -> Any:
     if filt:
         names = (*names, "z")
     return HeldPlant(F, H, J, Jv, Cy, cout, names, p.servo_gain, True)
+
+
+def _fem_held_plant_drive(fem: FEMModel) -> Any:
+    """The FEM arm with a lagged velocity drive (tau v_t = c V - v) or a torque drive
+    (tau v_t = c V) as a sampled-data plant.
+
+    State [x, I, v, eta, eta_t, (z), u]: u is the voltage in effect, a state so that
+    the sensor's rigid feedthrough gamma (x_tt + d x_t) can read it (x_tt = (c u - v)/tau
+    depends on the held voltage); between samples u is constant, and when a new V takes
+    effect u -> V (J, Jv). The arm is driven by the load x_tt + d x_t as in
+    :meth:`FEMModel.closed_loop`."""
+    from .sampled import HeldPlant
+
+    p = fem.params
+    sens = fem.sensors()
+    om, _ = fem.structural_modes()
+    pf = fem._pf
+    n = om.size
+    key = fem._signal_key()
+    a_s, _b, gam = sens[key]
+    d, eta = p.viscous_damping, p.kelvin_voigt
+    tau, c = p.motor_lag, p.servo_gain
+    vel = 1.0 if p.motor == "velocity" else 0.0
+    filt = eta > 0 and gam != 0
+    nz = 3 + 2 * n + (1 if filt else 0) + 1
+    iw, iv = slice(3, 3 + n), slice(3 + n, 3 + 2 * n)
+    iu = nz - 1
+    acc = np.zeros(nz)  # x_tt = (c u - vel v) / tau
+    acc[iu], acc[2] = c / tau, -vel / tau
+    load = acc.copy()
+    load[2] += d  # x_tt + d x_t
+    F = np.zeros((nz, nz))
+    F[0, 2] = 1.0
+    F[2] = acc
+    F[iw, iv] = np.eye(n)
+    F[iv, iw] = -np.diag(om**2)
+    F[iv, iv] = -np.diag(modal_damping(p, om))
+    F[iv] -= np.outer(pf, load)
+    Cy = np.zeros((3, nz))
+    Cy[0, 0], Cy[1, 1] = 1.0, 1.0
+    Cy[2, iw] = a_s
+    if filt:
+        iz = nz - 2
+        F[iz] = load / eta
+        F[iz, iz] -= 1.0 / eta
+        Cy[2, iz] = gam
+    else:
+        Cy[2] += gam * load
+    J = np.eye(nz)
+    J[iu, iu] = 0.0
+    Jv = np.zeros(nz)
+    Jv[iu] = 1.0
+    cout = {}
+    for name, k in (("deflection", "tip"), ("shear", key), ("root_strain", "strain")):
+        r = np.zeros(nz)
+        r[iw] = sens[k][0]
+        cout[name] = r
+    tip = cout["deflection"].copy()
+    tip[0] = 1.0
+    cout["tip"] = tip
+    names = ("x", "I", "v", *[f"eta{i + 1}" for i in range(n)], *[f"deta{i + 1}" for i in range(n)])
+    names = (*names, *(("z",) if filt else ()), "u")
+    return HeldPlant(F, np.zeros(nz), J, Jv, Cy, cout, names, c, False)

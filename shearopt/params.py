@@ -264,7 +264,7 @@ class Gains:
         if isinstance(value, dict):
             return cls(**value)
         try:
-            k, k1, k2 = value  # type: ignore[misc]
+            k, k1, k2 = (float(v) for v in value)  # type: ignore[attr-defined]
         except (TypeError, ValueError):
             raise ValueError(
                 "gains must be a Gains or three numbers (k [V m^2], k1 [V/m], k2 [V/(m s)]), "

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_map_slice", "plot_responses", "plot_xy", "save"]
+__all__ = ["plot_design", "plot_map_slice", "plot_responses", "plot_xy", "save"]
 
 
 def _plt() -> Any:
@@ -27,32 +27,92 @@ def save(fig: Any, path: Any, dpi: int = 120) -> None:
     _plt().close(fig)
 
 
+def _bound_curves(
+    params: Any, x: str, y: str, fixed: dict[str, float], xr: Any, yr: Any
+) -> list[tuple[str, Any, Any, dict[str, Any]]]:
+    """The paper's (17)-(18) as exact curves in the (x, y) slice: (18) does not involve
+    lambda1 (one curve pair), (17) does (one line per lambda1)."""
+    from .modes import first_eigenvalue
+    from .params import PAPER_LAMBDA1
+
+    c, length, alpha = params.servo_gain, params.length, params.alpha
+    out: list[tuple[str, Any, Any, dict[str, Any]]] = []
+    g = dict(fixed)
+    t = np.linspace(0.0, 1.0, 400)
+    for lam, label, style in (
+        (first_eigenvalue(params), "computed", {"color": "tab:red", "ls": "-", "lw": 1.6}),
+        (PAPER_LAMBDA1, "quoted", {"color": "tab:orange", "ls": (0, (5, 3)), "lw": 1.6}),
+    ):
+        k2max = lam / (2 * c)
+        if x == "k2":
+            out.append(
+                (f"(17) k2 < lambda1/(2c), {label} lambda1", np.full(2, k2max), np.array(yr), style)
+            )
+        elif y == "k2":
+            out.append(
+                (f"(17) k2 < lambda1/(2c), {label} lambda1", np.array(xr), np.full(2, k2max), style)
+            )
+    s18 = {"color": "tab:purple", "ls": "-", "lw": 1.4}
+    if {x, y} == {"k", "k1"}:
+        kk = xr[0] + (xr[1] - xr[0]) * t if x == "k" else yr[0] + (yr[1] - yr[0]) * t
+        kk = kk[kk > 0]
+        lo = 4 * length / alpha * c * g.get("k2", 0.0) * kk
+        hi = alpha / (kk * length * c * c)
+        for name, v in (("(18) lower", lo), ("(18) upper", hi)):
+            out.append((name, kk, v, s18) if x == "k" else (name, v, kk, s18))
+    elif {x, y} == {"k1", "k2"} and g.get("k", 0.0) > 0:
+        k = g["k"]
+        k2 = np.linspace(0.0, 1.0, 2) * (xr[1] if x == "k2" else yr[1])
+        lo = 4 * length / alpha * c * k2 * k
+        hi = np.full(2, alpha / (k * length * c * c))
+        for name, v in (("(18) lower", lo), ("(18) upper", hi)):
+            out.append((name, k2, v, s18) if x == "k2" else (name, v, k2, s18))
+    elif {x, y} == {"k", "k2"}:
+        k1 = g.get("k1", 0.0)
+        kk = np.linspace(*(xr if x == "k" else yr), 400)  # type: ignore[call-overload]
+        kk = kk[kk > 0]
+        k2_18 = k1 * alpha / (4 * length * c * np.maximum(kk, 1e-300))
+        kup = alpha / (max(k1, 1e-300) * length * c * c)
+        out.append(("(18) lower", kk, k2_18, s18) if x == "k" else ("(18) lower", k2_18, kk, s18))
+        up = (np.full(2, kup), np.array(yr)) if x == "k" else (np.array(xr), np.full(2, kup))
+        out.append(("(18) upper", up[0], up[1], s18))
+    return out
+
+
 def plot_map_slice(
     ds: Any,
     x: str = "k",
     y: str = "k1",
-    var: str = "rate",
+    var: str = "decay_rate",
     boundary: Any = None,
     title: str | None = None,
     ax: Any = None,
+    mark: Any = None,
 ) -> Any:
-    """A 2-D slice of a stability map: decay rate (or any variable) as colour, the
-    unstable region hatched grey, the paper's bounds (17)-(18) as contours (computed
-    and quoted lambda1) and, if given, the exact boundary of the PDE on top."""
+    """A 2-D slice of a stability map: a variable as colour on the exponentially stable
+    points, the rest grey; the paper's bounds (17)-(18) as exact curves; the exact PDE
+    boundary (D-decomposition) if given; the paper's gains (``mark``) as a star."""
+    import json
+
+    from .params import ArmParams
+
     plt = _plt()
     other = [d for d in ds[var].dims if d not in (x, y)]
     sl = ds.isel({d: 0 for d in other})
     if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 4.8))
+        fig, ax = plt.subplots(figsize=(6.6, 4.8))
     else:
         fig = ax.figure
     xv, yv = sl[x].values, sl[y].values
-    z = sl[var].transpose(y, x).values
+    z = sl[var].transpose(y, x).values.astype(float)
     stable = sl["stable"].transpose(y, x).values
     shown = np.where(stable, z, np.nan)
     finite = shown[np.isfinite(shown)]
-    if var == "rate":
-        vmin = float(np.percentile(finite, 2)) if finite.size else -1.0
+    if var == "decay_rate" and finite.size:
+        vmax = float(np.percentile(finite, 98))
+        pc = ax.pcolormesh(xv, yv, shown, shading="nearest", cmap="viridis", vmin=0.0, vmax=vmax)
+    elif var == "rate" and finite.size:
+        vmin = float(np.percentile(finite, 2))
         pc = ax.pcolormesh(xv, yv, shown, shading="nearest", cmap="viridis_r", vmin=vmin, vmax=0.0)
     else:
         pc = ax.pcolormesh(xv, yv, shown, shading="nearest", cmap="viridis")
@@ -61,50 +121,68 @@ def plot_map_slice(
     )
     cb = fig.colorbar(pc, ax=ax)
     unit = ds[var].attrs.get("units", "")
-    cb.set_label(f"{var} [{unit}] (stable points; grey: unstable)")
-    handles = []
+    cb.set_label(f"{var} [{unit}] (grey: not exponentially stable)")
     from matplotlib.lines import Line2D
 
-    for name, color, style in (
-        ("bounds_computed", "tab:red", "-"),
-        ("bounds_quoted", "tab:orange", "--"),
-    ):
-        if name in sl and x in sl[name].dims and y in sl[name].dims:
-            b = sl[name].isel({d: 0 for d in sl[name].dims if d not in (x, y)}).transpose(y, x)
-            vals = b.values.astype(float)
-            if 0 < vals.sum() < vals.size:
-                ax.contour(
-                    xv, yv, vals, levels=[0.5], colors=color, linestyles=style, linewidths=1.5
-                )
-            handles.append(
-                Line2D([], [], color=color, ls=style, label=f"(17)-(18), {name[7:]} $\\lambda_1$")
-            )
+    handles = []
+    xr_, yr_ = (float(xv.min()), float(xv.max())), (float(yv.min()), float(yv.max()))
+    try:
+        params = ArmParams.from_dict(json.loads(ds.attrs["params"]))
+    except (KeyError, ValueError, TypeError):
+        params = None
+    if params is not None:
+        fixed = {d: float(sl[d].values) for d in ("k", "k1", "k2") if d not in (x, y)}
+        seen = set()
+        for name, cx, cy, style in _bound_curves(params, x, y, fixed, xr_, yr_):
+            ax.plot(cx, cy, **style, zorder=4)
+            key = name.split(" ")[0] + str(style["color"])
+            if key not in seen:
+                seen.add(key)
+                handles.append(Line2D([], [], **style, label=name.replace("(18) lower", "(18)")))
     if boundary is not None:
         a, b = (boundary.a, boundary.b) if boundary.axes == (x, y) else (boundary.b, boundary.a)
-        ax.plot(a, b, ".", ms=1.5, color="black")
-        xr_, yr_ = (xv.min(), xv.max()), (yv.min(), yv.max())
+        ax.plot(a, b, ".", ms=1.5, color="black", zorder=5)
         for name, val in boundary.lines:
             if name == x:
-                ax.axvline(val, color="black", lw=1.2)
+                ax.axvline(val, color="black", lw=1.0, zorder=5)
             elif name == y:
-                ax.axhline(val, color="black", lw=1.2)
+                ax.axhline(val, color="black", lw=1.0, zorder=5)
         for ca, cb_, c0, _w in boundary.general_lines:
             if boundary.axes != (x, y):
                 ca, cb_ = cb_, ca
             if abs(cb_) > 1e-12:
                 xs = np.linspace(*xr_, 200)
-                ax.plot(xs, (c0 - ca * xs) / cb_, color="black", lw=1.2)
+                ax.plot(xs, (c0 - ca * xs) / cb_, color="black", lw=1.0, zorder=5)
             elif abs(ca) > 0:
-                ax.axvline(c0 / ca, color="black", lw=1.2)
-        ax.set_xlim(*xr_)
-        ax.set_ylim(*yr_)
+                ax.axvline(c0 / ca, color="black", lw=1.0, zorder=5)
         handles.append(Line2D([], [], color="black", label="exact PDE boundary"))
+    if mark is not None:
+        mx, my = getattr(mark, x), getattr(mark, y)
+        if xr_[0] <= mx <= xr_[1] and yr_[0] <= my <= yr_[1]:
+            ax.plot(mx, my, "*", ms=13, mfc="white", mec="black", zorder=6)
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    marker="*",
+                    ls="",
+                    ms=11,
+                    mfc="white",
+                    mec="black",
+                    label="paper's gains",
+                )
+            )
+    ax.set_xlim(*xr_)
+    ax.set_ylim(*yr_)
     ax.set_xlabel(f"{x} [{ds[x].attrs.get('units', '')}]")
     ax.set_ylabel(f"{y} [{ds[y].attrs.get('units', '')}]")
-    fixed = ", ".join(f"{d}={float(sl[d].values):g}" for d in other)
-    ax.set_title(title or f"{ds.attrs.get('loop', '')} loop, N={ds.attrs.get('n_modes')}; {fixed}")
+    fixed_txt = ", ".join(f"{d} = {float(sl[d].values):g}" for d in other)
+    ax.set_title(
+        title or f"{ds.attrs.get('loop', '')} loop, N = {ds.attrs.get('n_modes')}; {fixed_txt}",
+        fontsize=10,
+    )
     if handles:
-        ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.8)
+        ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
     return fig
 
 
@@ -156,4 +234,60 @@ def plot_xy(series: list[dict[str, Any]], title: str, ax: Any = None) -> Any:
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
+    return fig
+
+
+def plot_design(design: Any, responses: dict[str, Any] | None = None) -> Any:
+    """A motion design: tip (with the settling band and the worst settling time), cart
+    and reference, and voltage (with the limit), per scenario. ``responses`` defaults to
+    ``design.responses()``."""
+    plt = _plt()
+    r = design.responses() if responses is None else responses
+    t, tj = r["t"], r["t_voltage"]
+    target, band = design.target, design.spec.band
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.6), sharex=True)
+    colors = plt.cm.viridis(np.linspace(0.0, 0.9, max(1, len(r["labels"]))))
+    many = len(r["labels"]) > 6
+    for i, lab in enumerate(r["labels"]):
+        kw = {
+            "color": "k" if lab == "nominal" else colors[i],
+            "lw": 1.6 if lab == "nominal" else 0.8,
+        }
+        label = lab if (not many or lab == "nominal") else None
+        axes[0].plot(t, 1e3 * r["tip"][i], label=label, **kw)
+        axes[1].plot(t, 1e3 * r["x"][i], **kw)
+        axes[2].step(tj, r["voltage"][i], where="post", **kw)
+    if many:
+        axes[0].plot([], [], color=colors[-1], lw=0.8, label=f"{len(r['labels']) - 1} scenarios")
+    lo, hi = 1e3 * target * (1 - band), 1e3 * target * (1 + band)
+    axes[0].axhspan(
+        min(lo, hi), max(lo, hi), color="tab:green", alpha=0.15, label=f"{100 * band:g} % band"
+    )
+    ts = design.worst["tip_settling_s"]
+    if np.isfinite(ts):
+        for ax in axes:
+            ax.axvline(ts, color="tab:red", ls="--", lw=1.0)
+        axes[0].text(
+            ts, 1e3 * target * 0.5, f" worst tip settling {ts:.3f} s", color="tab:red", fontsize=8
+        )
+    rt, rv = r["reference"]
+    axes[1].step(rt, 1e3 * rv, where="post", color="tab:orange", lw=1.2, label="reference r_j")
+    lim = design.spec.voltage_limit
+    for v in (-lim, lim):
+        axes[2].axhline(v, color="tab:red", lw=0.8, ls=":")
+    axes[0].set_ylabel("tip x + w(l) [mm]")
+    axes[1].set_ylabel("cart x [mm]")
+    axes[2].set_ylabel("V [V]")
+    axes[2].set_xlabel("t [s]")
+    g = design.gains
+    extra = "" if design.filter is None else " + shear filter"
+    axes[0].set_title(
+        f"{design.method}: k = {g.k:.3g} V m^2, k1 = {g.k1:.3g} V/m, k2 = {g.k2:.3g} V/(m s){extra}",
+        fontsize=10,
+    )
+    axes[0].legend(fontsize=7, loc="lower right")
+    axes[1].legend(fontsize=7, loc="lower right")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
     return fig

@@ -323,27 +323,107 @@ def section_figures(out: Path, quick: bool) -> Section:
     return s
 
 
+def section_optimization(out: Path, quick: bool) -> Section:
+    from .design import DEFAULT_PARAMS, DesignSpec, design_metrics, optimize_gains, shape_reference
+    from .references import SetPoint
+
+    s = Section("Gain optimization for tip settling (the 8 ms loop)")
+    spec = DesignSpec()
+    n = 8 if quick else 12
+    p = DEFAULT_PARAMS
+    des = optimize_gains(
+        p, n_modes=n, grid=5, starts=2 if quick else 3, iterations=15 if quick else 40
+    )
+    paper = [
+        design_metrics(sc, Gains.paper_set_point(), SetPoint(0.1), spec, 0.008, n)
+        for sc in des.scenarios
+    ]
+    shaped = shape_reference(p, des.gains, n_modes=n, spec=spec)
+    ref = shaped["reference"]
+    shaped_m = [design_metrics(sc, des.gains, ref, spec, 0.008, n) for sc in des.scenarios]
+    fine = des.resimulate(n_modes=2 * n)
+    rows = []
+    for name, g, ms in (
+        ("paper gains", Gains.paper_set_point(), paper),
+        ("optimized", des.gains, des.metrics),
+        (f"optimized, N = {2 * n}", des.gains, fine),
+        ("optimized + shaped reference", des.gains, shaped_m),
+    ):
+        m = ms[0]
+        rows.append(
+            [
+                name,
+                f"{g.k:.3f}, {g.k1:.1f}, {g.k2:.2f}",
+                f"{m['tip_settling_s']:.3f}",
+                f"{m['cart_settling_s']:.3f}",
+                f"{m['tip_overshoot_pct']:.2f}",
+                f"{m['cart_overshoot_pct']:.2f}",
+                f"{m['peak_voltage_V']:.2f}",
+                f"{m['spectral_radius']:.6f}",
+            ]
+        )
+    s.tables.append(
+        (
+            [
+                "design",
+                "k, k1, k2",
+                "tip settling [s]",
+                "cart settling [s]",
+                "tip overshoot [%]",
+                "cart overshoot [%]",
+                "peak V [V]",
+                "spectral radius",
+            ],
+            rows,
+        )
+    )
+    s.text.append(
+        f"Assumptions (not in the paper): {p.sensor} sensor, {100 * p.damping_ratio:g} % modal damping, "
+        f"|V| <= {spec.voltage_limit:g} V, 2 % band, cart overshoot <= {100 * spec.cart_overshoot:g} %, "
+        f"tip overshoot <= {100 * spec.tip_overshoot:g} %, spectral radius <= {spec.rho_max}. "
+        f"Certificates (LMI, N = {n} and {2 * n}): {[c['certified'] for c in des.certificate]}. "
+        f"The velocity-limited minimum move time is {shaped['velocity_limited_bound_s']:.3f} s."
+    )
+    s.numbers = {
+        "design": json.loads(des.to_json()),
+        "paper": paper,
+        "shaped": shaped_m,
+        "shaped_lp_settling_s": shaped["settling_index_time_s"],
+    }
+    return s
+
+
+def section_validation(out: Path, quick: bool) -> Section:
+    from .validate import claims, fem_validation, table_rows
+
+    s = Section("Validation: the Hermite FEM and a verdict on every claim")
+    fv = fem_validation((8, 16, 32) if quick else (8, 16, 32, 64))
+    rows = [
+        [str(n), *[f"{e:.2e}" for e in errs]] for n, errs in zip(fv["n_elements"], fv["rel_errors"])
+    ]
+    s.tables.append((["elements", "mode 1 rel. error", "mode 2", "mode 3"], rows))
+    s.text.append(
+        f"FEM (cubic Hermite, no mode shapes) against the exact spectrum at the paper's gains: "
+        f"fitted order {fv['order_mode3']:.2f} for mode 3; the FEM set-point response differs from "
+        f"the modal one (N = 32) by at most {fv['max_tip_difference_m']:.2e} m at the tip."
+    )
+    cl = claims(quick)
+    s.tables.append(
+        (["#", "claim", "where", "how shearopt tests it", "verdict", "numbers"], table_rows(cl))
+    )
+    s.numbers = {"fem": fv, "claims": [c.to_dict() for c in cl]}
+    return s
+
+
 SECTIONS: list[tuple[str, Callable[[Path, bool], Section]]] = [
     ("spectrum", section_spectrum),
     ("bounds", section_bounds),
     ("maps", section_maps),
     ("sampled", section_sampled),
     ("figures", section_figures),
-    ("optimization", lambda out, quick: _optimize_section(out, quick)),
-    ("validation", lambda out, quick: _validate_section(out, quick)),
+    ("optimization", section_optimization),
+    ("validation", section_validation),
 ]
-
-
-def _optimize_section(out: Path, quick: bool) -> Section:
-    from .optimize import report_section
-
-    return report_section(out, quick)  # type: ignore[no-any-return]
-
-
-def _validate_section(out: Path, quick: bool) -> Section:
-    from .validate import report_section
-
-    return report_section(out, quick)  # type: ignore[no-any-return]
 
 
 def _md(sections: list[Section], meta: dict[str, Any]) -> str:

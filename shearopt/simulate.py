@@ -147,6 +147,7 @@ def simulate(
     residual: bool = True,
     model: ModalModel | None = None,
     plant: HeldPlant | None = None,
+    shear_filter: Any = None,
 ) -> Response:
     """Simulate one axis of the closed loop from rest.
 
@@ -180,6 +181,9 @@ def simulate(
     plant : HeldPlant, optional
         A prebuilt held-input plant for sampled runs (``shearopt.sampled.held_plant``),
         which also caches the sub-step matrices between runs.
+    shear_filter : ShearFilter or (b, a), optional
+        Digital filter F(z) applied to the sampled sensor signal before the gain k
+        (sampled runs; scipy.signal's (b, a) in powers of z^-1, second order).
     """
     _check(t_final, sample_time, dt)
     if noise is not None and (not np.isfinite(noise) or noise < 0):
@@ -188,6 +192,8 @@ def simulate(
         raise ValueError("noise is added to the sampled sensor signal: give a sample_time [s]")
     if delay and sample_time is None:
         raise ValueError("delay needs a sample_time [s]")
+    if shear_filter is not None and sample_time is None:
+        raise ValueError("shear_filter acts on the sampled signal: give a sample_time [s]")
     ref = as_reference(SetPoint(0.1) if reference is None else reference)
     if not isinstance(gains, Gains):
         raise ValueError("gains must be a Gains (k [V m^2], k1 [V/m], k2 [V/(m s)])")
@@ -207,6 +213,7 @@ def simulate(
         residual,
         model,
         plant,
+        shear_filter,
     )
 
 
@@ -343,8 +350,17 @@ def _sampled(
     residual: bool,
     model: ModalModel | None,
     plant: HeldPlant | None = None,
+    shear_filter: Any = None,
 ) -> Response:
     hp = plant if plant is not None else held_plant(params, n_modes, residual, model)
+    if shear_filter is None:
+        fb, fa = (1.0, 0.0, 0.0), (1.0, 0.0, 0.0)
+    else:
+        fb, fa = (shear_filter.b, shear_filter.a) if hasattr(shear_filter, "b") else shear_filter
+        fb, fa = tuple(float(v) for v in fb), tuple(float(v) for v in fa)  # type: ignore[assignment]
+        if len(fb) != 3 or len(fa) != 3 or fa[0] != 1.0:
+            raise ValueError("shear_filter must be (b, a) with three coefficients each, a[0] = 1")
+    s1 = s2 = f1 = f2 = 0.0
     n_sub = max(1, int(round(T / (dt or T / 8))))
     delta = T / n_sub
     n_samp = int(np.floor(t_final / T + 1e-9))
@@ -383,7 +399,9 @@ def _sampled(
         x_j = cx @ xi
         sig = c_sig @ xi + noise_v[j]
         seen[j] = sig
-        v = xd_t[j] / c - k1 * (x_j - xd[j]) - k2 * (c_int @ xi) - k * sig
+        sf = fb[0] * sig + fb[1] * s1 + fb[2] * s2 - fa[1] * f1 - fa[2] * f2
+        s2, s1, f2, f1 = s1, sig, f1, sf
+        v = xd_t[j] / c - k1 * (x_j - xd[j]) - k2 * (c_int @ xi) - k * sf
         if lim is not None:
             v = min(max(v, -lim), lim)
         cmd[j] = v

@@ -10,14 +10,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .params import PAPER_LAMBDA1, ArmParams, Gains
 
-__all__ = ["Claim", "claims", "fem_validation", "report_section", "CLAIMS"]
+__all__ = ["Claim", "claims", "fem_validation", "table_rows", "CLAIMS"]
 
 PAPER = ArmParams.paper()
 PI = {"k1": 79.2, "k2": 0.5}
@@ -66,7 +65,7 @@ def claim1(quick: bool) -> Claim:
         else "it grows with k over the scan"
     )
     # the same law with the drives the paper does not assume (k = 1, tau = 2 ms)
-    drives = {}
+    drives: dict[str, dict[str, Any]] = {}
     for name, p in (
         ("ideal", PAPER),
         ("lag 2 ms", PAPER.replace(motor_lag=0.002)),
@@ -445,25 +444,3 @@ def claims(quick: bool = False) -> list[Claim]:
 
 def table_rows(cl: list[Claim]) -> list[list[str]]:
     return [[str(c.number), c.claim, c.where, c.how, c.verdict, c.summary] for c in cl]
-
-
-def report_section(out: Path, quick: bool) -> Any:
-    from .report import Section
-
-    s = Section("Validation: the Hermite FEM and a verdict on every claim")
-    fv = fem_validation((8, 16, 32) if quick else (8, 16, 32, 64))
-    rows = [
-        [str(n), *[f"{e:.2e}" for e in errs]] for n, errs in zip(fv["n_elements"], fv["rel_errors"])
-    ]
-    s.tables.append((["elements", "mode 1 rel. error", "mode 2", "mode 3"], rows))
-    s.text.append(
-        f"FEM (cubic Hermite, no mode shapes) against the exact spectrum at the paper's gains: "
-        f"fitted order {fv['order_mode3']:.2f} for mode 3; the FEM set-point response differs from "
-        f"the modal one (N = 32) by at most {fv['max_tip_difference_m']:.2e} m at the tip."
-    )
-    cl = claims(quick)
-    s.tables.append(
-        (["#", "claim", "where", "how shearopt tests it", "verdict", "numbers"], table_rows(cl))
-    )
-    s.numbers = {"fem": fv, "claims": [c.to_dict() for c in cl]}
-    return s

@@ -27,7 +27,7 @@ from shearopt.references import SetPoint
 
 
 def compute(quick: bool) -> dict[str, object]:
-    n = 8 if quick else 12
+    n = 12
     # a robust design: nominal, a 20 % payload and a less damped arm (0.75 %), with the tip
     # overshoot bound relaxed to 5 % (2 % is infeasible with the payload within 3 s)
     scen = [{}] if quick else [{}, {"payload_ratio": 0.2}, {"damping_ratio": 0.0075}]
@@ -37,7 +37,7 @@ def compute(quick: bool) -> dict[str, object]:
         spec=spec,
         n_modes=n,
         scenarios=scen,
-        grid=3 if quick else 4,
+        grid=5,
         starts=2 if quick else 3,
     )
     rows = []
@@ -51,7 +51,7 @@ def compute(quick: bool) -> dict[str, object]:
             for model_n in (n, 2 * n):
                 m = design_metrics(sc, g, ref, spec, 0.008, model_n)
                 rows.append({"scenario": scen[i], "design": name, "n_modes": model_n, **m})
-            n_el = 16 if quick else 48
+            n_el = 32 if quick else 48
             m = design_metrics(sc, g, ref, spec, 0.008, n, fem_elements=n_el)
             rows.append({"scenario": scen[i], "design": name, "n_modes": f"FEM {n_el}", **m})
     return {

@@ -56,8 +56,16 @@ def random_case(rng: np.random.Generator) -> tuple[ArmParams, Gains]:
     k = sign * float(10 ** rng.uniform(-2.5, 1.0))
     if controller == "shear_rate":
         k *= tau
-    k1 = 0.0 if rng.random() < 0.1 else float(10 ** rng.uniform(0, 3)) * (-1 if rng.random() < 0.1 else 1)
-    k2 = 0.0 if rng.random() < 0.1 else float(10 ** rng.uniform(-2, 2)) * (-1 if rng.random() < 0.1 else 1)
+    k1 = (
+        0.0
+        if rng.random() < 0.1
+        else float(10 ** rng.uniform(0, 3)) * (-1 if rng.random() < 0.1 else 1)
+    )
+    k2 = (
+        0.0
+        if rng.random() < 0.1
+        else float(10 ** rng.uniform(-2, 2)) * (-1 if rng.random() < 0.1 else 1)
+    )
     return p, Gains(k, k1, k2)
 
 
@@ -118,19 +126,24 @@ def compare(p: ArmParams, g: Gains, fem: bool = True) -> Agreement:
     exw = window(ex.values, 0.9 * radius)
     out = Agreement()
     out.collocation = max(
-        _dist(exw, window(col, radius), floor), _dist(window(col, 0.9 * radius), window(ex.values, radius), floor)
+        _dist(exw, window(col, radius), floor),
+        _dist(window(col, 0.9 * radius), window(ex.values, radius), floor),
     )
     out.n_compared = int(exw.size)
     out.verdicts["exact"] = ex.verdict
     sm = ModalModel(p, 32).spectrum(g)
     res = sm.values[sm.resolved]
-    out.modal = _dist(window(res[np.abs(res.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor)
+    out.modal = _dist(
+        window(res[np.abs(res.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor
+    )
     out.modal_missed = _dist(ex.oscillatory(2), res, floor)
     out.verdicts["modal"] = sm.verdict
     if fem and p.controller != "shear_rate":
         sf = FEMModel(p, 64).spectrum(g)
         rf = sf.values[sf.resolved]
-        out.fem = _dist(window(rf[np.abs(rf.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor)
+        out.fem = _dist(
+            window(rf[np.abs(rf.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor
+        )
         out.verdicts["fem"] = sf.verdict
     return out
 

@@ -98,3 +98,27 @@ def test_fem_sampled_loop_matches_modal():
     ref = simulate(p, g, 0.1, 2.0, sample_time=0.008, n_modes=32, dt=0.001)
     r = simulate(p, g, 0.1, 2.0, sample_time=0.008, plant=fem_held_plant(FEMModel(p, 64)), dt=0.001)
     assert np.max(np.abs(r.tip - ref.tip)) < 1e-5
+
+
+@pytest.mark.parametrize("motor", ["velocity", "torque"])
+def test_fem_held_plant_with_a_drive_converges_to_the_modal_loop(motor):
+    """Lagged velocity drive and torque drive (5 ms) in the FEM's sampled loop: its
+    eigenvalues (|z| > 0.5) converge to the modal model's (N = 32, an independent
+    discretization) at the Hermite elements' fourth order in h (measured from 16, 32 and
+    64 elements); the held voltage is a state so the sensor's x_tt feedthrough reads it."""
+    from shearopt.fem import fem_held_plant
+    from shearopt.sampled import sampled_loop
+
+    p = ArmParams.paper().replace(sensor="gauges", damping_ratio=0.01, motor_lag=0.005, motor=motor)
+    g = Gains.paper_set_point()
+    zm = np.linalg.eigvals(sampled_loop(p, 0.008, 32).closed_loop(g))
+    ref = zm[np.abs(zm) > 0.5]
+    err = []
+    for ne in (16, 32, 64):
+        zf = np.linalg.eigvals(
+            sampled_loop(p, 0.008, plant=fem_held_plant(FEMModel(p, ne))).closed_loop(g)
+        )
+        err.append(max(np.min(np.abs(zf - z)) for z in ref))
+    orders = np.log2(np.array(err[:-1]) / np.array(err[1:]))
+    assert err[-1] < 1e-3
+    assert np.all(orders > 3.5), orders

@@ -108,9 +108,16 @@ def test_claims_study_and_cli(tmp_path, capsys):
 def test_optimize_cli_and_study(tmp_path, capsys):
     from shearopt.cli import main
 
-    assert main(["optimize", "--quick", "--n-modes", "4", "--out", str(tmp_path / "d")]) == 0
+    assert main(["optimize", "--quick", "--out", str(tmp_path / "d")]) == 0
     d = json.loads((tmp_path / "d" / "design.json").read_text())
-    assert all(c["certified"] for c in d["certificate"])
+    assert d["certificate"]["certified"] and not d["certificate"]["reasons"]
+    assert all(c["certified"] for c in d["certificate"]["lmi"])
+    # a 4-mode design model passes its own 4- and 8-mode checks, but the FEM loop is
+    # unstable: the certificate must say so, with the reason
+    assert main(["optimize", "--quick", "--n-modes", "4", "--out", str(tmp_path / "d4")]) == 0
+    d4 = json.loads((tmp_path / "d4" / "design.json").read_text())
+    assert not d4["certificate"]["certified"]
+    assert any("FEM" in r for r in d4["certificate"]["reasons"])
     assert (tmp_path / "d" / "design.png").exists()
     mod = _load(ROOT / "studies" / "optimize_gains.py")
     assert mod.main(["--quick", "--out", str(tmp_path / "s")]) == 0

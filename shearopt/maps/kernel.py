@@ -203,7 +203,11 @@ def compute_chunk(
     else:
         lam = v1
     # drift in rate units (sampled: d ln|z| / T = d|z| / (|z| T))
-    drift_rate = drift / (np.maximum(np.abs(v1), 1e-300) * T) if sampled else drift
+    if sampled:
+        with np.errstate(over="ignore", divide="ignore"):
+            drift_rate = drift / (np.maximum(np.abs(v1), 1e-300) * T)
+    else:
+        drift_rate = drift
     re = np.where(resolved, lam.real, -np.inf)
     i_dec = np.argmax(re, axis=1)
     rows = np.arange(v.shape[0])
@@ -216,7 +220,7 @@ def compute_chunk(
     dec_drift = drift_rate[rows, i_dec]
     # tail of the PDE loop
     if sampled:
-        tail = np.full(v.shape[0], math.log(pr.tail_rho) / float(cfg.sample_time))
+        tail = np.full(v.shape[0], math.log(pr.tail_rho) / float(cfg.sample_time or 1.0))
     else:
         n_from = max(3, cfg.n_modes // 2)
         tail = np.array([_tail_sup(cfg.params, float(k), n_from) for k in g[:, 0]])

@@ -186,9 +186,9 @@ class MapStore:
             self.group = zarr.open_group(str(self.path), mode="r+")
             meta = self.group["shearopt"]
             key = meta.attrs.get("key")
-            chunks = tuple(meta.attrs.get("chunks", ()))
-            self.arrays = {n: self.group[n] for n in self.names}
-            self.digests = meta["digest"]
+            chunks = tuple(meta.attrs.get("chunks", ()))  # type: ignore[arg-type]
+            self.arrays: dict[str, Any] = {n: self.group[n] for n in self.names}
+            self.digests: Any = meta["digest"]  # type: ignore[index]
         except (KeyError, ValueError, OSError, json.JSONDecodeError) as exc:
             raise StoreError(
                 f"store {self.path} is damaged or not a shearopt map store ({exc.__class__.__name__}"

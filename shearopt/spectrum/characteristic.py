@@ -423,7 +423,7 @@ def eigenfunction(params: ArmParams, gains: Gains, s: complex) -> tuple[complex,
         for _ in range(derivative):
             cur = {4: cur[1] * b4[0], 1: cur[2], 2: cur[3], 3: cur[4]}
         out = cur[1] * vals[:, 0] + cur[2] * vals[:, 1] + cur[3] * vals[:, 2] + cur[4] * vals[:, 3]
-        return np.asarray(out if np.ndim(r) else out[0])
+        return np.asarray(out if np.ndim(r) else out[0])  # type: ignore[arg-type]
 
     return complex(X), u
 

@@ -1,0 +1,53 @@
+"""The ``shearopt`` command line: one parser, one module per subcommand, one option
+vocabulary (:mod:`shearopt.cli.options`). Every error is one line on stderr, exit 2;
+SIGTERM ends the command cleanly (worker pools are shut down), exit 143."""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from . import bounds, delay, design, map, reproduce, spectrum, validate
+from .options import Parser
+
+__all__ = ["main", "build_parser"]
+
+SUBCOMMANDS = (spectrum, bounds, map, delay, design, validate, reproduce)
+
+
+def build_parser() -> Parser:
+    from .. import __version__
+
+    parser = Parser(
+        prog="shearopt",
+        description="Shear force feedback of flexible robot arms (Luo, Kitamura and Guo, 1995).",
+    )
+    parser.add_argument("--version", action="version", version=f"shearopt {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for mod in SUBCOMMANDS:
+        mod.add(sub)
+    return parser
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise SystemExit(128 + signum)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from ..resources import MemoryBudgetError
+
+    parser = build_parser()
+    ns = parser.parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return int(ns.func(ns))
+    except (ValueError, RuntimeError, OSError, MemoryBudgetError) as exc:
+        sys.stderr.write(f"shearopt: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("shearopt: interrupted\n")
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -1,0 +1,119 @@
+"""``shearopt design`` (alias ``optimize``): a certified motion design for the digital loop."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from . import options as o
+
+HELP = "motion design for the 8 ms loop: gains, shear filter, shaped reference or input shaper"
+METHODS = ("gains", "filter", "shaped", "zv", "zvd", "zvdd", "ei")
+
+
+def add(sub: Any) -> None:
+    from ..design.spec import DEFAULT_PARAMS
+
+    for name in ("design", "optimize"):
+        p = sub.add_parser(
+            name,
+            help=HELP if name == "design" else "the same as design (0.1.0 name)",
+            description=HELP + ". Defaults: the experiment's gauges, 1 % modal damping, 10 V.",
+        )
+        o.add_arm(p, base=DEFAULT_PARAMS, sample_time=True, voltage_limit=True)
+        p.add_argument("--method", choices=METHODS, default="gains", help="what is designed")
+        p.add_argument(
+            "--scenarios",
+            default=None,
+            help="scenario box, e.g. 'payload_ratio=0:1,damping_ratio=0.0025:0.02,motor_lag=0:0.005' "
+            "(corners and a dense interior check); default the nominal arm only",
+        )
+        p.add_argument(
+            "--target",
+            type=o.number("--target", "m"),
+            default=0.1,
+            help="set-point move [m]",
+        )
+        p.add_argument(
+            "--rho-max",
+            type=o.number("--rho-max", "-", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
+            default=0.9999,
+            help="largest spectral radius per sample [-]",
+        )
+        o.add_modes(p, default=12, hi=64)
+        p.add_argument("--quick", action="store_true", help="small search (a smoke test)")
+        o.add_output(p, out="shearopt-design", progress=True)
+        p.set_defaults(func=run)
+
+
+def parse_scenarios(text: str | None) -> Any:
+    """'name=lo:hi,name=a:b' -> {name: (lo, hi)} (a box of ArmParams fields)."""
+    if text is None:
+        return None
+    from ..params import ArmParams
+
+    allowed = {f for f in ArmParams.__dataclass_fields__}
+    box: dict[str, tuple[float, float]] = {}
+    for part in text.split(","):
+        if "=" not in part:
+            raise ValueError(f"--scenarios: expected name=lo:hi, got {part!r}")
+        name, rng = part.split("=", 1)
+        name = name.strip()
+        if name not in allowed:
+            raise ValueError(f"--scenarios: {name!r} is not an ArmParams field")
+        try:
+            lo, hi = (float(v) for v in rng.split(":")) if ":" in rng else (float(rng),) * 2
+        except ValueError:
+            raise ValueError(f"--scenarios: {part!r} must be name=lo:hi with numbers") from None
+        if hi < lo:
+            raise ValueError(f"--scenarios: {name} has lo > hi")
+        box[name] = (lo, hi)
+    return box
+
+
+def run(ns: argparse.Namespace) -> int:
+    from ..design.spec import DEFAULT_PARAMS
+
+    base = o.params_of(ns, base=DEFAULT_PARAMS)
+    box = parse_scenarios(ns.scenarios)
+    out = o.out_dir(ns.out)
+    from ..design.motion import design_motion
+
+    des = design_motion(
+        base,
+        method=ns.method,
+        scenarios=box,
+        sample_time=ns.sample_time,
+        target=ns.target,
+        rho_max=ns.rho_max,
+        n_modes=ns.n_modes,
+        quick=ns.quick,
+        progress=not ns.no_progress,
+    )
+    path = out / "design.json"
+    path.write_text(des.to_json())
+    png = out / "design.png"
+    des.plot(png)
+    w = des.worst
+    summary = {
+        "method": des.method,
+        "gains": des.gains.as_array(),
+        "worst_tip_settling_s": w["tip_settling_s"],
+        "certified": des.certified,
+        "not_certified_because": des.certificate.get("reasons", []),
+        "json": str(path),
+        "png": str(png),
+    }
+    if ns.json:
+        print(json.dumps(summary, indent=1, default=str))
+    else:
+        g = des.gains
+        print(
+            f"{des.method}: k = {g.k:.4f} V m^2, k1 = {g.k1:.3f} V/m, k2 = {g.k2:.4f} V/(m s); "
+            f"worst tip settling {w['tip_settling_s']:.3f} s over {len(des.metrics)} scenario(s); "
+            f"certified: {des.certified}; wrote {path} and {png}"
+        )
+        for why in des.certificate.get("reasons", []):
+            print(f"  not certified: {why}")
+    return 0

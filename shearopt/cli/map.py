@@ -1,0 +1,112 @@
+"""``shearopt map``: a stability map over (k, k1, k2), netCDF + PNG."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+import numpy as np
+
+from ..params import Gains
+from . import options as o
+
+HELP = "stability map over the gains (decay rate, verdict, damping, delay margin)"
+VARS = ("decay_rate", "stable", "zeta_min", "rate", "rate_vibration", "omega_least", "delay_margin")
+
+
+def add(sub: Any) -> None:
+    p = sub.add_parser(
+        "map",
+        help=HELP,
+        description=HELP + ". Axes are 'start:stop:num' or comma lists, e.g. --k 0:5:101.",
+    )
+    o.add_arm(p, sample_time=True)
+    o.add_gains(p, sweep=True)
+    p.add_argument(
+        "--loop",
+        choices=("continuous", "sampled"),
+        default="continuous",
+        help="continuous law, or the digital loop at --sample-time",
+    )
+    p.add_argument("--var", choices=VARS, default="decay_rate", help="variable drawn")
+    o.add_modes(p)
+    p.add_argument("--store", default=None, help="zarr store (.zarr or .nc) for a resumable sweep")
+    p.add_argument("--serial", action="store_true", help="no worker processes")
+    o.add_output(p, out="shearopt-map", progress=True)
+    p.set_defaults(func=run)
+
+
+def run(ns: argparse.Namespace) -> int:
+    from ..maps import stability_map
+
+    params = o.params_of(ns)
+    d = Gains.paper_set_point()
+    k = ns.k if ns.k is not None else np.linspace(0.0, 5.0, 41)
+    k1 = ns.k1 if ns.k1 is not None else np.linspace(10.0, 400.0, 40)
+    k2 = ns.k2 if ns.k2 is not None else np.array([d.k2])
+    if ns.var == "delay_margin" and ns.loop == "sampled":
+        raise ValueError("--var delay_margin is a continuous-loop variable: use --loop continuous")
+    if ns.store is not None:
+        from ..maps.store import store_paths
+
+        store_paths(ns.store)  # refuse a bad suffix before any work
+    out = o.out_dir(ns.out)
+    ds = stability_map(
+        params,
+        k=k,
+        k1=k1,
+        k2=k2,
+        sample_time=ns.sample_time if ns.loop == "sampled" else None,
+        n_modes=ns.n_modes,
+        store=ns.store,
+        progress=not ns.no_progress,
+        executor="serial" if ns.serial else None,
+    )
+    if ns.var == "delay_margin":
+        from ..delay import delay_margin_map
+
+        dm = delay_margin_map(params, k, k1, k2, stable=ds.stable.values)
+        ds["delay_margin"] = dm.delay_margin
+        ds["crossing_frequency"] = dm.crossing_frequency
+    nc = out / "map.nc"
+    ds.to_netcdf(nc)
+    png = _figure(ds, params, ns, out)
+    n_st, n = int(ds.stable.sum()), int(ds.stable.size)
+    n_conv = int(ds.converged.sum())
+    summary = {
+        "points": n,
+        "exponentially_stable": n_st,
+        "converged": n_conv,
+        "netcdf": str(nc),
+        "png": None if png is None else str(png),
+    }
+    if ns.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(
+            f"{n_st} of {n} points exponentially stable ({n_conv} converged in N); wrote {nc}"
+            + (f" and {png}" if png else "")
+        )
+    return 0
+
+
+def _figure(ds: Any, params: Any, ns: argparse.Namespace, out: Any) -> Any:
+    free = [d for d in ("k", "k1", "k2") if ds.sizes[d] > 1]
+    if len(free) < 2:
+        return None
+    from ..plotting import plot_map_slice, save
+
+    x, y = free[0], free[1]
+    fixed = [d for d in ("k", "k1", "k2") if d not in (x, y)][0]
+    bd = None
+    if ns.loop == "continuous" and params.damping_ratio == 0 and params.input_delay == 0:
+        from ..boundary import stability_boundary
+
+        if ds.sizes[fixed] == 1:
+            bd = stability_boundary(
+                params, {fixed: float(ds[fixed].values[0])}, (x, y), omega_max=5e3, n_omega=4000
+            )
+    png = out / "map.png"
+    save(plot_map_slice(ds, x, y, var=ns.var, boundary=bd, mark=Gains.paper_set_point()), png)
+    return png

@@ -1,0 +1,269 @@
+"""The option vocabulary every subcommand shares: the arm's parameters, the gains (a
+scalar, or an axis where a command sweeps), the model size, the output.
+
+Every value is checked when it is parsed, before any computation, and a bad one
+stops the command with one line naming the option and its unit (exit 2)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+from collections.abc import Callable
+from typing import Any, NoReturn
+
+import numpy as np
+
+from ..params import ArmParams, Gains
+
+__all__ = ["Parser", "add_arm", "add_gains", "params_of", "gains_of", "number", "integer", "axis"]
+
+
+class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown in --help, descriptions kept as written."""
+
+
+class Parser(argparse.ArgumentParser):
+    """One line and exit 2 on a bad command line."""
+
+    def __init__(self, *args: Any, **kw: Any) -> None:
+        kw.setdefault("formatter_class", Formatter)
+        super().__init__(*args, **kw)
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"shearopt: error: {message}\n")
+        raise SystemExit(2)
+
+
+def number(
+    option: str,
+    unit: str,
+    lo: float | None = None,
+    lo_open: bool = False,
+    hi: float | None = None,
+    hi_open: bool = False,
+) -> Callable[[str], float]:
+    """An argparse type: a finite number in a range, else one line naming the option."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{option} must be a number [{unit}], got {text!r}"
+            ) from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{option} must be finite [{unit}], got {text!r}")
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            raise argparse.ArgumentTypeError(
+                f"{option} must be {'>' if lo_open else '>='} {lo:g} [{unit}], got {text!r}"
+            )
+        if hi is not None and (v > hi or (hi_open and v == hi)):
+            raise argparse.ArgumentTypeError(
+                f"{option} must be {'<' if hi_open else '<='} {hi:g} [{unit}], got {text!r}"
+            )
+        return v
+
+    return parse
+
+
+def integer(option: str, lo: int, hi: int, unit: str = "-") -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{option} must be an integer [{unit}], got {text!r}"
+            ) from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(
+                f"{option} must be an integer in [{lo}, {hi}] [{unit}], got {text!r}"
+            )
+        return v
+
+    return parse
+
+
+def axis(option: str, unit: str, max_size: int = 1_000_000) -> Callable[[str], Any]:
+    """'start:stop:num' (linspace), a comma list, or one number."""
+
+    def parse(text: str) -> Any:
+        bad = argparse.ArgumentTypeError(
+            f"{option} must be a number, 'start:stop:num' or a comma list of numbers "
+            f"[{unit}], got {text!r}"
+        )
+        try:
+            if ":" in text:
+                a, b, n = text.split(":")
+                num = int(n)
+                if num < 1 or num > max_size:
+                    raise argparse.ArgumentTypeError(
+                        f"{option}: the number of points must lie in [1, {max_size}], got {text!r}"
+                    )
+                lo, hi = float(a), float(b)
+                if num > 1 and lo == hi:
+                    raise argparse.ArgumentTypeError(
+                        f"{option}: start and stop are equal with {num} points [{unit}]"
+                    )
+                vals = np.linspace(lo, hi, num)
+            else:
+                vals = np.array([float(v) for v in text.split(",")])
+        except (ValueError, TypeError):
+            raise bad from None
+        if vals.size == 0 or not np.all(np.isfinite(vals)):
+            raise bad
+        if np.unique(vals).size != vals.size:
+            raise argparse.ArgumentTypeError(f"{option} has repeated values [{unit}], got {text!r}")
+        return vals
+
+    return parse
+
+
+#: ArmParams field -> (option, unit, help)
+_ARM = {
+    "alpha": ("--alpha", "N m^3/kg", "EI/(rho A)"),
+    "length": ("--length", "m", "arm length l"),
+    "servo_gain": ("--servo-gain", "m/(s V)", "c = p/k_f, cart velocity per volt"),
+    "gauge_spacing": ("--gauge-spacing", "m", "epsilon, distance of the two gauges"),
+    "motor_lag": ("--motor-lag", "s", "drive time constant (0: ideal servo)"),
+    "damping_ratio": ("--damping-ratio", "-", "modal damping ratio of every mode"),
+    "viscous_damping": ("--viscous-damping", "1/s", "external (air) damping d"),
+    "kelvin_voigt": ("--kelvin-voigt", "s", "internal (Kelvin-Voigt) damping eta"),
+    "payload_ratio": ("--payload-ratio", "-", "tip mass / beam mass"),
+    "input_delay": ("--input-delay", "s", "delay of the voltage"),
+}
+_CHOICES = {
+    "sensor": (
+        "--sensor",
+        ("point", "gauges"),
+        "shear sensor: exact w'''(0) or the gauge difference",
+    ),
+    "controller": ("--controller", ("shear", "strain", "shear_rate"), "signal multiplied by k"),
+    "motor": ("--motor", ("velocity", "torque"), "drive type"),
+}
+
+
+def add_arm(
+    p: argparse.ArgumentParser,
+    base: ArmParams | None = None,
+    sample_time: bool = False,
+    voltage_limit: bool = False,
+) -> None:
+    """The arm's parameters (defaults: ``base``, the paper's arm)."""
+    d = base or ArmParams.paper()
+    g = p.add_argument_group("arm and drive (SI units)")
+    for field, (opt, unit, text) in _ARM.items():
+        lo_open = field in ("alpha", "length", "servo_gain", "gauge_spacing")
+        hi = 1.0 if field == "damping_ratio" else None
+        g.add_argument(
+            opt,
+            type=number(opt, unit, lo=0.0, lo_open=lo_open, hi=hi, hi_open=hi is not None),
+            default=getattr(d, field),
+            help=f"{text} [{unit}]",
+        )
+    for field, (opt, choices, text) in _CHOICES.items():
+        g.add_argument(opt, choices=choices, default=getattr(d, field), help=text)
+    if sample_time:
+        g.add_argument(
+            "--sample-time",
+            type=number("--sample-time", "s", lo=0.0, lo_open=True),
+            default=d.sample_time,
+            help="sampling period of the digital loop [s]",
+        )
+    if voltage_limit:
+        g.add_argument(
+            "--voltage-limit",
+            type=number("--voltage-limit", "V", lo=0.0, lo_open=True),
+            default=d.voltage_limit,
+            help="|V| limit [V]",
+        )
+
+
+def add_gains(
+    p: argparse.ArgumentParser, sweep: bool = False, defaults: Gains | None = None
+) -> None:
+    """--k, --k1, --k2: numbers, or axes ('start:stop:num', comma lists) for a sweep."""
+    d = defaults or Gains.paper_set_point()
+    g = p.add_argument_group(
+        "gains" + (" (a number or an axis 'start:stop:num' / 'a,b,c')" if sweep else "")
+    )
+    for name, unit, text in (
+        ("k", "V m^2", "shear gain"),
+        ("k1", "V/m", "P gain"),
+        ("k2", "V/(m s)", "I gain"),
+    ):
+        opt = f"--{name}"
+        kind = axis(opt, unit) if sweep else number(opt, unit)
+        g.add_argument(
+            opt, type=kind, default=getattr(d, name) if not sweep else None, help=f"{text} [{unit}]"
+        )
+
+
+def params_of(ns: argparse.Namespace, base: ArmParams | None = None) -> ArmParams:
+    """ArmParams from the parsed options; an inconsistent combination gets one line naming
+    the options."""
+    d = base or ArmParams.paper()
+    kw = {}
+    for f in dataclasses.fields(ArmParams):
+        name = f.name
+        if hasattr(ns, name) and getattr(ns, name) is not None:
+            kw[name] = getattr(ns, name)
+    try:
+        return d.replace(**kw)
+    except ValueError as exc:
+        msg = str(exc)
+        for field, (opt, _u, _t) in {**_ARM, "sample_time": ("--sample-time", "", "")}.items():
+            msg = msg.replace(f"{field} ", f"{opt} ")
+        msg = msg.replace("motor=", "--motor ").replace("controller=", "--controller ")
+        raise ValueError(msg) from None
+
+
+def gains_of(ns: argparse.Namespace) -> Gains:
+    return Gains(ns.k, ns.k1, ns.k2)
+
+
+def add_output(
+    p: argparse.ArgumentParser,
+    json_: bool = True,
+    out: str | None = None,
+    progress: bool = False,
+) -> None:
+    g = p.add_argument_group("output")
+    if json_:
+        g.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    if out is not None:
+        g.add_argument("--out", default=out, help="output folder")
+    if progress:
+        g.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_modes(p: argparse.ArgumentParser, default: int = 16, hi: int = 400) -> None:
+    p.add_argument(
+        "--n-modes",
+        type=integer("--n-modes", 1, hi),
+        default=default,
+        help=f"modes of the modal model (1..{hi})",
+    )
+
+
+def out_dir(path: str) -> Any:
+    """The output folder, created; a path that is a file or cannot be made is refused."""
+    from pathlib import Path
+
+    d = Path(path)
+    if d.exists() and not d.is_dir():
+        raise ValueError(f"--out {path!r} exists and is not a folder")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {path!r} cannot be created: {exc.strerror}") from None
+    if not os_access_w(d):
+        raise ValueError(f"--out {path!r} is not writable")
+    return d
+
+
+def os_access_w(d: Any) -> bool:
+    import os
+
+    return os.access(d, os.W_OK)

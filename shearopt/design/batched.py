@@ -1,0 +1,222 @@
+"""Many candidates of the digital loop at once: batched matrix recursions.
+
+One scenario's held plant (:class:`~shearopt.sampled.HeldPlant`: the exact
+sub-step transitions between samples and the jump at a sample) is shared by every
+candidate; what differs per candidate (gains, the shear filter, the reference) is a
+batch dimension. One period is a few matrix products of shape (P, n), so P
+candidates cost about as much as a handful of ``simulate`` calls, and the outputs
+between samples (T / n_sub) come from the same products. The recursion is the one of
+:func:`shearopt.simulate.simulate` (measure at t_j, hold V on [t_j, t_j + T), the
+integral as the controller's running sum, the computation delay, the saturation), so
+a candidate's metrics equal ``design_metrics`` on it (``tests/test_design.py``).
+
+The digital shear filter F(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2) acts
+on the sampled sensor signal before the gain k (scipy.signal's convention).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..params import ArmParams
+from ..sampled import HeldPlant, held_plant, split_delay
+
+__all__ = ["BatchedLoop", "step_metrics"]
+
+Array = NDArray[Any]
+
+IDENTITY_FILTER = np.array([1.0, 0.0, 0.0, 0.0, 0.0])  # b0, b1, b2, a1, a2
+
+
+@dataclass
+class BatchedLoop:
+    """One scenario's digital loop, ready to simulate many candidates.
+
+    Parameters
+    ----------
+    params : ArmParams
+        The scenario (voltage_limit is the saturation applied).
+    sample_time : float
+        T. [s]
+    n_modes : int
+        Modes of the modal plant (ignored with ``plant``). [-]
+    n_sub : int
+        Output points per period (between samples too). [-]
+    plant : HeldPlant, optional
+        Another held plant (e.g. the FEM's).
+    """
+
+    params: ArmParams
+    sample_time: float
+    n_modes: int = 12
+    n_sub: int = 16
+    plant: HeldPlant | None = None
+
+    def __post_init__(self) -> None:
+        p = self.params
+        hp = self.plant or held_plant(p.replace(voltage_limit=None), self.n_modes)
+        self.hp = hp
+        T = self.sample_time
+        self.m_delay, self.f_delay = split_delay(p.input_delay, T)
+        E, G = hp.substeps(T / self.n_sub, self.n_sub)
+        self.E, self.G = E, G
+        ct, cx = hp.Cout["tip"], np.zeros(hp.F.shape[0])
+        cx[0] = 1.0
+        f = self.f_delay
+        if f == 0.0:
+            self.R_tip = ct @ E  # (n_sub, n): tip at t_j + i delta from the state after the jump
+            self.R_x = cx @ E
+            self.g_tip, self.g_x = G @ ct, G @ cx
+        else:
+            # switch at t_j + f T: the sub-steps before it start from the sample, after it
+            # from the jump
+            offs = T / self.n_sub * np.arange(1, self.n_sub + 1)
+            self.first = offs <= f * T * (1 + 1e-12)
+            e1, g1 = hp.free(f * T)
+            self.e1, self.g1 = e1, g1
+            eb = [hp.free(float(o - f * T)) for o in offs[~self.first]]
+            self.Eb = np.stack([x[0] for x in eb]) if eb else np.zeros((0,) + E.shape[1:])
+            self.Gb = np.stack([x[1] for x in eb]) if eb else np.zeros((0, E.shape[1]))
+            e2, g2 = hp.free((1.0 - f) * T)
+            self.e2, self.g2 = e2, g2
+
+    def simulate(
+        self,
+        gains: Array,
+        reference: Array,
+        t_final: float,
+        filters: Array | None = None,
+    ) -> dict[str, Array]:
+        """Responses of P candidates.
+
+        Parameters
+        ----------
+        gains : array (P, 3)
+            (k, k1, k2) per candidate. [V m^2, V/m, V/(m s)]
+        reference : array (n_ref,) or (P, n_ref)
+            Samples r_j at t_j = j T (held after the last). [m]
+        t_final : float
+            Horizon. [s]
+        filters : array (P, 5), optional
+            (b0, b1, b2, a1, a2) of the shear filter per candidate (default none).
+
+        Returns
+        -------
+        dict with 't' (n_t,), 'tip' and 'x' (P, n_t) [m], 'voltage' (P, n_samples) [V],
+        'diverged' (P,) bool.
+        """
+        hp, T, p = self.hp, self.sample_time, self.params
+        g = np.atleast_2d(np.asarray(gains, dtype=float))
+        P = g.shape[0]
+        n_s = int(np.floor(t_final / T + 1e-9))
+        ref = np.atleast_2d(np.asarray(reference, dtype=float))
+        if ref.shape[0] == 1:
+            ref = np.broadcast_to(ref, (P, ref.shape[1]))
+        idx = np.minimum(np.arange(n_s + 1), ref.shape[1] - 1)
+        r = ref[:, idx]  # (P, n_s + 1)
+        rdot = (r[:, 1:] - r[:, :-1]) / T  # the feedforward is (r_{j+1} - r_j) / (c T)
+        flt = np.broadcast_to(
+            IDENTITY_FILTER if filters is None else np.asarray(filters, float), (P, 5)
+        )
+        b0, b1, b2, a1, a2 = (flt[:, i] for i in range(5))
+        c = p.servo_gain
+        lim = p.voltage_limit
+        k, k1, k2 = g[:, 0], g[:, 1], g[:, 2]
+        n = hp.F.shape[0]
+        xi = np.zeros((P, n))
+        s1 = s2 = f1 = f2 = np.zeros(P)
+        cy = hp.Cy
+        JT, Jv = hp.J.T, hp.Jv
+        m, f = self.m_delay, self.f_delay
+        buf = np.zeros((P, m + 2))  # the commanded voltages V_{j-1} .. V_{j-m-1}
+        ns = self.n_sub
+        tip = np.empty((P, n_s, ns))
+        xx = np.empty((P, n_s, ns))
+        volts = np.empty((P, n_s))
+        diverged = np.zeros(P, dtype=bool)
+        ET, GT = self.E[-1].T, self.G[-1]
+        # a diverging candidate overflows before it is marked; the others are unaffected
+        with np.errstate(over="ignore", invalid="ignore"):
+            for j in range(n_s):
+                x_j = xi[:, 0]
+                sig = xi @ cy[2]
+                sf = b0 * sig + b1 * s1 + b2 * s2 - a1 * f1 - a2 * f2
+                s2, s1, f2, f1 = s1, sig, f1, sf
+                v = rdot[:, j] / c - k1 * (x_j - r[:, j]) - k2 * (xi @ cy[1]) - k * sf
+                if lim is not None:
+                    v = np.clip(v, -lim, lim)
+                volts[:, j] = v
+                buf = np.concatenate([v[:, None], buf[:, :-1]], axis=1)  # buf[:, i] = V_{j-i}
+                v_new = buf[:, m]
+                v_old = buf[:, m + 1]
+                bump = T * (x_j - r[:, j])
+                if f == 0.0:
+                    post = xi @ JT + v_new[:, None] * Jv
+                    post[:, 1] += bump
+                    tip[:, j] = post @ self.R_tip.T + v_new[:, None] * self.g_tip
+                    xx[:, j] = post @ self.R_x.T + v_new[:, None] * self.g_x
+                    xi = post @ ET + v_new[:, None] * GT
+                else:
+                    start = xi.copy()
+                    start[:, 1] += bump
+                    ct, cxr = hp.Cout["tip"], np.eye(n)[0]
+                    fi = self.first
+                    if np.any(fi):
+                        tip[:, j, fi] = start @ (ct @ self.E[fi]).T + v_old[:, None] * (
+                            self.G[fi] @ ct
+                        )
+                        xx[:, j, fi] = start @ (cxr @ self.E[fi]).T + v_old[:, None] * (
+                            self.G[fi] @ cxr
+                        )
+                    mid = start @ self.e1.T + v_old[:, None] * self.g1
+                    post = mid @ JT + v_new[:, None] * Jv
+                    if np.any(~fi):
+                        tip[:, j, ~fi] = post @ (ct @ self.Eb).T + v_new[:, None] * (self.Gb @ ct)
+                        xx[:, j, ~fi] = post @ (cxr @ self.Eb).T + v_new[:, None] * (self.Gb @ cxr)
+                    xi = post @ self.e2.T + v_new[:, None] * self.g2
+                if j % 32 == 31:
+                    bad = ~np.all(np.abs(xi) < 1e60, axis=1)
+                    if np.any(bad):
+                        diverged |= bad
+                        xi[bad] = 0.0  # keep the others finite; these are marked
+        t = (np.arange(n_s)[:, None] * T + T / ns * np.arange(1, ns + 1)[None, :]).ravel()
+        t = np.concatenate([[0.0], t])
+        z = np.zeros((P, 1))
+        tip_all = np.concatenate([z, tip.reshape(P, -1)], axis=1)
+        x_all = np.concatenate([z, xx.reshape(P, -1)], axis=1)
+        diverged |= ~np.all(np.isfinite(tip_all), axis=1)
+        return {"t": t, "tip": tip_all, "x": x_all, "voltage": volts, "diverged": diverged}
+
+
+def step_metrics(t: Array, y: Array, final: float, band: float) -> dict[str, Array]:
+    """Settling time (python-control's definition: the first time after the last one
+    outside the band) and overshoot (sign-aware, relative to the move) of a batch of
+    responses y (P, n_t) to a move to ``final`` from 0. Not settled within the horizon:
+    settling time inf and ``settled`` False."""
+    y = np.asarray(y, dtype=float)
+    if final == 0:
+        raise ValueError("step_metrics: the move must be nonzero [m]")
+    err = np.abs(y - final)
+    outside = err >= band * abs(final)
+    any_out = outside.any(axis=1)
+    last = y.shape[1] - 1 - np.argmax(outside[:, ::-1], axis=1)
+    settled = ~any_out | (last + 1 < y.shape[1])
+    st = np.where(any_out, t[np.minimum(last + 1, t.size - 1)], 0.0)
+    st = np.where(settled, st, np.inf)
+    sgn = np.sign(final)
+    over = np.maximum(0.0, (sgn * (y - final)).max(axis=1)) / abs(final) * 100.0
+    # a continuous version for ranking candidates: where the error crosses the band
+    # between the last output outside it and the next (linear interpolation)
+    rows = np.arange(y.shape[0])
+    i = np.minimum(last, t.size - 2)
+    e0, e1 = err[rows, i], err[rows, i + 1]
+    b = band * abs(final)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        frac = np.clip((e0 - b) / np.where(e0 > e1, e0 - e1, np.inf), 0.0, 1.0)
+    cont = np.where(any_out, t[i] + frac * (t[i + 1] - t[i]), 0.0)
+    cont = np.where(settled, cont, np.inf)
+    return {"settling_s": st, "overshoot_pct": over, "settled": settled, "settling_cont_s": cont}

@@ -1,0 +1,143 @@
+"""True metrics of a design: the sampled loop simulated on a T/16 grid (between samples
+too), settling times and overshoots relative to the move (correct for negative moves),
+peak voltage, spectral radius of the vibration modes and of the whole loop.
+
+Two implementations that must agree (``tests/test_design.py``): :func:`design_metrics`
+re-runs :func:`shearopt.simulate.simulate` for one candidate (the reference), and
+:func:`batch_metrics` runs many at once (:mod:`shearopt.design.batched`).
+
+Settling (python-control's step_info definition): the first output time after the
+last one outside the band |y - target| < band |target|; a response still outside the
+band at the end of the horizon is "not settled" (settling time inf).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..params import ArmParams, Gains
+from ..sampled import SampledLoop, sampled_loop
+from ..simulate import simulate
+from .batched import BatchedLoop, step_metrics
+from .filter import ShearFilter, filtered_closed_loop
+from .spec import DesignSpec
+
+__all__ = ["design_metrics", "batch_metrics", "radii"]
+
+Array = NDArray[Any]
+
+
+def radii(
+    loop: SampledLoop, gains: Gains | Array, filt: ShearFilter | None = None
+) -> tuple[float, float]:
+    """(spectral radius, radius of the vibration modes): the second leaves out the real
+    eigenvalues (the slow PI pole at 1 - T k2 c/(k1 ...) dominates the first). [-]"""
+    z = np.linalg.eigvals(filtered_closed_loop(loop, gains, filt))
+    mag = np.abs(z)
+    osc = np.abs(z.imag) > 1e-9 * np.maximum(mag, 1e-300)
+    return float(mag.max()), float(mag[osc].max()) if np.any(osc) else 0.0
+
+
+def design_metrics(
+    params: ArmParams,
+    gains: Gains,
+    reference: Any,
+    spec: DesignSpec,
+    sample_time: float,
+    n_modes: int,
+    t_final: float | None = None,
+    fem_elements: int | None = None,
+    shear_filter: ShearFilter | None = None,
+    target: float | None = None,
+) -> dict[str, Any]:
+    """True metrics of one design in one scenario (simulate on a T/16 grid), in the modal
+    model with ``n_modes`` or, with ``fem_elements``, in the Hermite FEM (ideal servo).
+    ``target`` is the final position (default: the reference's final value). [SI]"""
+    tf = (t_final or spec.t_final) + 1.0
+    plant = None
+    if fem_elements is not None:
+        from ..fem import FEMModel, fem_held_plant
+
+        plant = fem_held_plant(FEMModel(params, fem_elements))
+    r = simulate(
+        params,
+        gains,
+        reference,
+        tf,
+        sample_time=sample_time,
+        n_modes=n_modes,
+        dt=sample_time / 16,
+        plant=plant,
+        shear_filter=shear_filter,
+    )
+    final = float(r.xd[-1]) if target is None else float(target)
+    tip = step_metrics(r.t, r.tip[None, :], final, spec.band)
+    cart = step_metrics(r.t, r.x[None, :], final, spec.band)
+    m = r.metrics(after=tf / 2)
+    rho, rho_v = radii(sampled_loop(params, sample_time, n_modes, plant=plant), gains, shear_filter)
+    return {
+        "tip_settling_s": float(tip["settling_s"][0]),
+        "cart_settling_s": float(cart["settling_s"][0]),
+        "tip_settled": bool(tip["settled"][0]),
+        "tip_overshoot_pct": float(tip["overshoot_pct"][0]),
+        "cart_overshoot_pct": float(cart["overshoot_pct"][0]),
+        "peak_voltage_V": float(np.abs(r.voltage).max()),
+        "spectral_radius": rho,
+        "vibration_radius": rho_v,
+        "residual_tip_vibration_m": m["residual_vibration"]["max"],
+    }
+
+
+def batch_metrics(
+    loop: BatchedLoop,
+    gains: Array,
+    reference: Array,
+    spec: DesignSpec,
+    target: float,
+    t_final: float | None = None,
+    filters: Array | None = None,
+) -> dict[str, Array]:
+    """The same metrics (but the spectral radii) for P candidates at once. [SI]"""
+    tf = (t_final or spec.t_final) + 1.0
+    out = loop.simulate(gains, reference, tf, filters)
+    tip = step_metrics(out["t"], out["tip"], target, spec.band)
+    cart = step_metrics(out["t"], out["x"], target, spec.band)
+    div = out["diverged"]
+    half = out["t"] >= tf / 2
+    defl = out["tip"][:, half] - out["x"][:, half]
+    res = {
+        "tip_settling_s": np.where(div, np.inf, tip["settling_s"]),
+        "tip_settling_cont_s": np.where(div, np.inf, tip["settling_cont_s"]),
+        "cart_settling_s": np.where(div, np.inf, cart["settling_s"]),
+        "tip_settled": tip["settled"] & ~div,
+        "tip_overshoot_pct": np.where(div, np.inf, tip["overshoot_pct"]),
+        "cart_overshoot_pct": np.where(div, np.inf, cart["overshoot_pct"]),
+        "peak_voltage_V": np.abs(out["voltage"]).max(axis=1),
+        "residual_tip_vibration_m": np.abs(defl).max(axis=1),
+        "diverged": div,
+    }
+    return res
+
+
+def batch_radii(
+    loop: SampledLoop, gains: Array, filters: Array | None = None
+) -> tuple[Array, Array]:
+    """Spectral radius and vibration radius of P candidates (batched eigvals). [-]"""
+    g = np.atleast_2d(np.asarray(gains, dtype=float))
+    if filters is None:
+        m0, mg = loop.affine()
+        mats = m0[None] + np.einsum("pi,ijk->pjk", g, mg)
+    else:
+        mats = np.stack(
+            [
+                filtered_closed_loop(loop, gi, ShearFilter((f[0], f[1], f[2]), (1.0, f[3], f[4])))
+                for gi, f in zip(g, np.atleast_2d(filters))
+            ]
+        )
+    z = np.linalg.eigvals(mats)
+    mag = np.abs(z)
+    osc = np.abs(z.imag) > 1e-9 * np.maximum(mag, 1e-300)
+    return mag.max(axis=1), np.where(osc, mag, 0.0).max(axis=1)

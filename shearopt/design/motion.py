@@ -1,0 +1,465 @@
+"""Motion design for the digital loop: one entry point, :func:`design_motion`, and one
+result, :class:`MotionDesign`.
+
+Methods:
+
+* 'gains': the three gains (:func:`~shearopt.design.gains.optimize_gains`);
+* 'filter': the gains and a second-order digital shear filter F(z) on the sampled
+  sensor signal (:mod:`shearopt.design.filter`), tuned together on the true metrics;
+* 'shaped': a reference r_j shaped by the robust LP of :mod:`shearopt.design.shaping`
+  on the loop of the 'gains' design;
+* 'zv', 'zvd', 'zvdd', 'ei': an input shaper for the loop's first vibration mode
+  (designed on the sampling grid by default), convolved with the fastest ramp whose
+  voltage stays within the limit, on the loop of the 'gains' design.
+
+Scenarios: None (the nominal arm), a list of ArmParams changes, or a box
+{field: (lo, hi)}: the design sees its corners and center, and every result is
+checked over a dense sample of the box (a 3-level grid plus random interior points)
+for three times the horizon, with the spectral radius in the design model and in the
+2N model. The certificate is an LMI per design scenario (:func:`certify`), the
+radius over the whole check set, and the FEM loop at the nominal and worst scenario.
+
+The tracking law keeps the feedforward (r_{j+1} - r_j) / (c T) and the digital PI sum
+I += T (x - r); the reference is the sampled r_j at t_j = j T, ending at the target.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..params import ArmParams, Gains
+from ..references import DiscreteReference
+from ..sampled import sampled_loop
+from .batched import BatchedLoop
+from .certificate import certify
+from .filter import ShearFilter, filtered_closed_loop
+from .gains import Evaluator, optimize_gains
+from .metrics import design_metrics, radii
+from .result import MotionDesign
+from .robust import robust_gains, robust_shaped, tune_filter
+from .scenarios import feasible, metrics_list, scenario_sets, unique
+from .shapers import SHAPERS, grid_shaper, shaper
+from .spec import DEFAULT_PARAMS, DesignSpec
+
+__all__ = ["design_motion", "MotionDesign", "scenario_sets", "METHODS"]
+
+Array = NDArray[Any]
+METHODS = ("gains", "filter", "shaped", *SHAPERS)
+
+
+def _dominant_mode(
+    p: ArmParams, gains: Gains, T: float, n_modes: int, target: float, spec: DesignSpec
+) -> tuple[float, float, list[dict[str, float]]]:
+    """(omega [rad/s], zeta [-], table) of the loop mode that dominates the tip's residual
+    vibration after the unshaped velocity-limited move.
+
+    After the reference has stopped, the tip error at the samples is exactly a sum of
+    modal terms c_i z_i^j over the eigenvalues z_i of the sampled closed loop; the c_i
+    are fitted by least squares to the simulated error, and the dominant mode is the
+    oscillatory one whose term stays outside the settling band longest,
+    t_i = ln(|2 c_i| / (band |target|)) / (-Re s_i)."""
+    z = np.linalg.eigvals(sampled_loop(p, T, n_modes).closed_loop(gains))
+    z = z[np.abs(z) > 0.2]
+    bl = BatchedLoop(p, T, n_modes)
+    ramp = abs(target) / (p.servo_gain * spec.voltage_limit)
+    n_ramp = int(np.ceil(ramp / T)) + 1
+    ref = np.clip(np.arange(n_ramp + 1) * T / ramp, 0.0, 1.0) * target
+    n_fit = 160
+    out = bl.simulate(np.array([gains.as_array()]), ref, (n_ramp + 8 + n_fit) * T)
+    y = out["tip"][0, :: bl.n_sub] - target  # at the samples t_j
+    j0 = n_ramp + 8
+    j = np.arange(j0, y.size)
+    basis = z[None, :] ** (j - j0)[:, None]
+    coef, *_ = np.linalg.lstsq(basis, y[j0:].astype(complex), rcond=None)
+    s = np.log(z.astype(complex)) / T
+    table = []
+    for si, ci in zip(s, coef):
+        if si.imag <= 1e-6 * abs(si) or si.real >= 0:
+            continue
+        amp = 2.0 * abs(ci)
+        t_out = max(0.0, np.log(amp / (spec.band * abs(target))) / -si.real)
+        table.append(
+            {
+                "omega": float(abs(si)),
+                "zeta": float(-si.real / abs(si)),
+                "amplitude_m": float(amp),
+                "outside_band_s": float(t_out),
+            }
+        )
+    if not table:
+        raise RuntimeError("shaper: the loop has no oscillatory mode to shape")
+    table.sort(key=lambda r: -r["outside_band_s"])
+    return table[0]["omega"], table[0]["zeta"], table
+
+
+def _best_shaped_ramp(
+    sh: Any,
+    ev: Evaluator,
+    gains: Gains,
+    T: float,
+    target: float,
+    spec: DesignSpec,
+    n: int,
+    servo_gain: float,
+) -> tuple[Array, float]:
+    """The shaper convolved with the ramp (1 to 20 times the velocity-limited duration
+    |target| / (c V_lim)) that minimises the worst true tip settling over the design set
+    under the specification; (reference, ramp duration [s])."""
+    lo = abs(target) / (servo_gain * spec.voltage_limit)
+    cand = lo * np.geomspace(1.0, 20.0, 40)
+    refs = np.stack([sh.reference(target, T, n, ramp=c) for c in cand])
+    res = ev(np.repeat(np.array([gains.as_array()]), cand.size, axis=0), reference=refs)
+    if not np.any(res["feasible"]):
+        raise RuntimeError(
+            f"design_motion ({sh.name}): no ramp up to {cand[-1]:.3f} s meets the specification "
+            "with this shaper (voltage, overshoot, settling within the horizon)"
+        )
+    i = int(np.argmin(res["rank"]))
+    return refs[i], float(cand[i])
+
+
+def design_motion(
+    params: ArmParams | None = None,
+    method: str = "gains",
+    scenarios: Any = None,
+    sample_time: float = 0.008,
+    spec: DesignSpec | None = None,
+    target: float = 0.1,
+    rho_max: float | None = None,
+    n_modes: int = 12,
+    gains: Gains | None = None,
+    quick: bool = False,
+    progress: bool = False,
+    shaper_grid: bool = True,
+    n_random: int = 150,
+    n_validation: int = 40,
+    seed: int = 0,
+    fem_elements: int = 32,
+    horizon: float | None = None,
+) -> MotionDesign:
+    """A certified motion design for the set-point move of the digital loop.
+
+    Parameters
+    ----------
+    params : ArmParams, optional
+        The nominal arm; default ``DEFAULT_PARAMS`` (gauges, 1 % damping, 10 V).
+    method : {'gains', 'filter', 'shaped', 'zv', 'zvd', 'zvdd', 'ei'}
+    scenarios : None, list of dict, or {field: (lo, hi)}
+        See the module docstring.
+    sample_time : float
+        T. [s]
+    spec : DesignSpec, optional
+    target : float
+        The move (nonzero). [m]
+    rho_max : float, optional
+        Overrides spec.rho_max. [-]
+    n_modes : int
+        Modes of the design model. [-]
+    gains : Gains, optional
+        Fixed gains for 'shaped' and the shapers (default: the 'gains' design).
+    quick : bool
+        A smaller search. [-]
+    shaper_grid : bool
+        Shapers designed on the sampling grid (else the continuous ones, impulse
+        times rounded to samples). [-]
+    n_random : int
+        Random interior points of a scenario box in the check set (the cutting planes
+        of 'shaped' and the robust gains). [-]
+    n_validation : int
+        Further random points of a box, seen by no design step, in the reported
+        metrics. [-]
+    seed : int
+    fem_elements : int
+        FEM mesh of the confirmation. [-]
+    horizon : float, optional
+        Length of the shaped reference ('shaped'); default 0.6 s, then 1.2 s when the
+        LP cannot settle within 0.6 s. [s]
+
+    Raises
+    ------
+    RuntimeError
+        When the specification cannot be met (no design is returned then).
+    """
+    from .. import _validate as check
+
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    base = DEFAULT_PARAMS if params is None else params
+    if not isinstance(base, ArmParams):
+        raise ValueError("params must be an ArmParams")
+    T = check.real("sample_time", sample_time, "s", lo=0.0, lo_open=True)
+    target = check.real("target", target, "m")
+    if target == 0:
+        raise ValueError("target must be a nonzero move [m]")
+    n_modes = check.integer("n_modes", n_modes, lo=2, hi=64)
+    spec = spec or DesignSpec(voltage_limit=base.voltage_limit or 10.0)
+    if rho_max is not None:
+        spec = dataclasses.replace(
+            spec,
+            rho_max=check.real("rho_max", rho_max, "-", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
+        )
+    design_set, check_set, valid_set = scenario_sets(
+        scenarios,
+        n_random=n_random // 2 if quick else n_random,
+        seed=seed,
+        n_validation=n_validation // 4 if quick else n_validation,
+        levels=3,
+    )
+    nominal = base.replace(voltage_limit=None)
+    log: list[dict[str, Any]] = []
+    filt: ShearFilter | None = None
+    shaper_info = None
+    grid = 5
+    robust_box = isinstance(scenarios, dict)
+    if gains is None and method == "shaped" and robust_box:
+        ts = time.perf_counter()
+        gains, _ = robust_gains(nominal, design_set, check_set, T, n_modes, spec, seed, log)
+        log.append({"stage": "gains", "seconds": time.perf_counter() - ts})
+    elif gains is None and method != "filter":
+        ts = time.perf_counter()
+        gd = optimize_gains(
+            nominal,
+            reference=None if target == 0.1 else _setpoint(target),
+            spec=spec,
+            sample_time=T,
+            n_modes=n_modes,
+            scenarios=design_set,
+            grid=grid,
+            iterations=15 if quick else 40,
+        )
+        gains = gd.gains
+        log.append(
+            {"stage": "gains", "seconds": time.perf_counter() - ts, "settling_s": gd.tip_settling}
+        )
+    n_ref = int(round(spec.t_final / T))
+    reference = np.array([target])
+    if method == "filter":
+        gains, filt = tune_filter(nominal, design_set, T, n_modes, target, spec, quick, seed, log)
+    elif method == "shaped":
+        ts = time.perf_counter()
+        assert gains is not None
+        reference, shaper_info, check_set, valid_set = robust_shaped(
+            nominal,
+            gains,
+            T,
+            n_modes,
+            spec,
+            target,
+            design_set,
+            check_set,
+            valid_set,
+            scenarios if robust_box else None,
+            horizon,
+            seed,
+            filt,
+        )
+        log.append(
+            {
+                "stage": "shaping",
+                "seconds": time.perf_counter() - ts,
+                "lp_settling_s": shaper_info["lp_settling_s"],
+                "refinements": shaper_info["refinements"],
+            }
+        )
+    elif method in SHAPERS:
+        assert gains is not None
+        ts = time.perf_counter()
+        w, z, modes = _dominant_mode(nominal, gains, T, n_modes, target, spec)
+        sh_ = grid_shaper(method, w, z, T) if shaper_grid else shaper(method, w, z)
+        ev = Evaluator([nominal.replace(**s) for s in design_set], T, n_modes, target, spec)
+        reference, ramp = _best_shaped_ramp(
+            sh_, ev, gains, T, target, spec, n_ref, nominal.servo_gain
+        )
+        shaper_info = {
+            **sh_.to_dict(),
+            "mode_omega": w,
+            "mode_zeta": z,
+            "ramp_s": ramp,
+            "modes": modes[:4],
+        }
+        log.append({"stage": "shaper", "seconds": time.perf_counter() - ts})
+    assert gains is not None
+    ts = time.perf_counter()
+    tf = spec.t_final
+    metrics = metrics_list(
+        nominal, design_set, gains, reference, spec, T, n_modes, target, filt, tf
+    )
+    check_m = metrics_list(
+        nominal, check_set, gains, reference, spec, T, n_modes, target, filt, 3 * tf
+    )
+    valid_m = metrics_list(
+        nominal, valid_set, gains, reference, spec, T, n_modes, target, filt, 3 * tf
+    )
+    log.append(
+        {
+            "stage": "check",
+            "seconds": time.perf_counter() - ts,
+            "scenarios": len(check_set) + len(valid_set),
+        }
+    )
+    bad = [m["scenario"] for m in metrics + check_m + valid_m if not feasible(m, spec)]
+    if bad:
+        raise RuntimeError(
+            f"design_motion ({method}): the specification is not met in {len(bad)} scenario(s), "
+            f"e.g. {bad[0]}; relax the spec, shrink the scenario box or lengthen t_final"
+        )
+    ts = time.perf_counter()
+    cert = _certificate(
+        nominal,
+        design_set,
+        metrics + check_m + valid_m,
+        gains,
+        filt,
+        T,
+        n_modes,
+        spec,
+        reference,
+        target,
+        fem_elements,
+    )
+    log.append({"stage": "certificate", "seconds": time.perf_counter() - ts})
+    return MotionDesign(
+        method,
+        base,
+        gains,
+        None if filt is None else (list(filt.b), list(filt.a)),
+        np.asarray(reference if reference.size > 1 else np.full(1, target)),
+        T,
+        float(target),
+        spec,
+        design_set,
+        check_set,
+        metrics,
+        check_m,
+        cert,
+        n_modes,
+        shaper_info,
+        log,
+        time.perf_counter() - t0,
+        valid_set,
+        valid_m,
+    )
+
+
+def _setpoint(target: float) -> Any:
+    from ..references import SetPoint
+
+    return SetPoint(target)
+
+
+def _certificate(
+    p: ArmParams,
+    design_set: list[dict[str, float]],
+    all_m: list[dict[str, Any]],
+    gains: Gains,
+    filt: ShearFilter | None,
+    T: float,
+    n_modes: int,
+    spec: DesignSpec,
+    reference: Array,
+    target: float,
+    fem_elements: int,
+) -> dict[str, Any]:
+    """A Lyapunov/LMI certificate per design scenario at N and 2N modes; the spectral
+    radius at N and 2N over every scenario checked; the FEM loop (its radius and its
+    re-simulated metrics) at the nominal scenario and at the one that settles last."""
+    lmis = []
+    for s in design_set:
+        q = p.replace(**s)
+        for n in (n_modes, 2 * n_modes):
+            a = filtered_closed_loop(sampled_loop(q, T, n), gains, filt)
+            c = certify(a, spec.rho_max)
+            lmis.append(
+                {
+                    "scenario": s,
+                    "n_modes": n,
+                    **{
+                        k: c.get(k)
+                        for k in (
+                            "certified",
+                            "method",
+                            "spectral_radius",
+                            "min_eig_P",
+                            "min_eig_decrease",
+                        )
+                    },
+                }
+            )
+    worst = max(all_m, key=lambda m: m["tip_settling_s"])
+    fem: list[dict[str, Any]] = []
+    from ..fem import FEMModel, fem_held_plant
+
+    for s in unique([{}, worst["scenario"]]):
+        q = p.replace(**s)
+        try:
+            plant = fem_held_plant(FEMModel(q, fem_elements))
+        except ValueError as exc:
+            fem.append({"scenario": s, "skipped": str(exc)})
+            continue
+        lp = sampled_loop(q, T, plant=plant)
+        rho, _ = radii(lp, gains, filt)
+        m = design_metrics(
+            q,
+            gains,
+            DiscreteReference(T, np.asarray(reference)),
+            spec,
+            T,
+            n_modes,
+            fem_elements=fem_elements,
+            shear_filter=filt,
+            target=target,
+        )
+        fem.append(
+            {
+                "scenario": s,
+                "fem_elements": fem_elements,
+                "spectral_radius": rho,
+                "tip_settling_s": m["tip_settling_s"],
+                "tip_overshoot_pct": m["tip_overshoot_pct"],
+                "peak_voltage_V": m["peak_voltage_V"],
+                "stable": rho <= spec.rho_max,
+                "meets_spec": bool(
+                    m["tip_settled"]
+                    and m["tip_overshoot_pct"] <= 100 * spec.tip_overshoot + 1e-6
+                    and m["cart_overshoot_pct"] <= 100 * spec.cart_overshoot + 1e-6
+                    and m["peak_voltage_V"] <= spec.voltage_limit * (1 + 1e-6)
+                ),
+            }
+        )
+    reasons = [
+        f"no LMI certificate at {c['n_modes']} modes in scenario {c['scenario'] or 'nominal'}"
+        for c in lmis
+        if not c["certified"]
+    ]
+    for f in fem:
+        where = f"FEM ({fem_elements} elements) in scenario {f['scenario'] or 'nominal'}"
+        if not f.get("stable", True):
+            reasons.append(f"{where}: spectral radius {f['spectral_radius']:.6f} > {spec.rho_max}")
+        elif not f.get("meets_spec", True):
+            reasons.append(
+                f"{where}: the specification fails (tip settling {f['tip_settling_s']:.4g} s, "
+                f"tip overshoot {f['tip_overshoot_pct']:.3g} % <= {100 * spec.tip_overshoot:g} %, "
+                f"peak {f['peak_voltage_V']:.3g} V <= {spec.voltage_limit:g} V); "
+                "a design model with more modes (n_modes) resolves it"
+            )
+    n_bad = sum(
+        not (m["spectral_radius"] <= spec.rho_max and m["spectral_radius_2N"] <= spec.rho_max)
+        for m in all_m
+    )
+    if n_bad:
+        reasons.append(f"spectral radius above {spec.rho_max} in {n_bad} checked scenario(s)")
+    return {
+        "certified": not reasons,
+        "reasons": reasons,
+        "lmi": lmis,
+        "fem": fem,
+        "radius_max": max(m["spectral_radius"] for m in all_m),
+        "radius_max_2N": max(m["spectral_radius_2N"] for m in all_m),
+        "scenarios_checked": len(all_m),
+    }

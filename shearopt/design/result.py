@@ -1,0 +1,257 @@
+"""The result of :func:`~shearopt.design.motion.design_motion`: a
+:class:`MotionDesign`, its JSON form and its re-simulation in the design, 2N and FEM
+models."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..params import ArmParams, Gains
+from ..references import DiscreteReference
+from .batched import BatchedLoop
+from .filter import ShearFilter
+from .metrics import design_metrics
+from .scenarios import unique
+from .spec import DesignSpec
+
+__all__ = ["MotionDesign"]
+
+Array = NDArray[Any]
+
+
+@dataclass
+class MotionDesign:
+    """A motion design, its true metrics and its certificate.
+
+    Attributes
+    ----------
+    method : str
+    params : ArmParams
+        The base (nominal) scenario.
+    gains : Gains
+    filter : (b, a) or None
+        The shear filter in powers of z^-1 (scipy.signal's convention), applied to
+        the sampled shear signal before the gain k.
+    reference : ndarray
+        r_j at t_j = j T, ending at the target (held after). [m]
+    sample_time, target : float
+        [s], [m]
+    spec : DesignSpec
+    scenarios, check : list of dict
+        The design set and the dense check set (ArmParams changes).
+    metrics : list of dict
+        True metrics per design scenario (design model).
+    check_metrics : list of dict
+        True metrics per check scenario (design model, three times the horizon).
+    validation, validation_metrics : list of dict
+        A scenario box's fresh random sample that no design step saw, and its true
+        metrics (design model, three times the horizon).
+    certificate : dict
+    n_modes : int
+    shaper : dict or None
+    log : list of dict
+    seconds : float
+    """
+
+    method: str
+    params: ArmParams
+    gains: Gains
+    filter: tuple[list[float], list[float]] | None
+    reference: Array
+    sample_time: float
+    target: float
+    spec: DesignSpec
+    scenarios: list[dict[str, float]]
+    check: list[dict[str, float]]
+    metrics: list[dict[str, Any]]
+    check_metrics: list[dict[str, Any]]
+    certificate: dict[str, Any]
+    n_modes: int
+    shaper: dict[str, Any] | None = None
+    log: list[dict[str, Any]] = field(default_factory=list)
+    seconds: float = 0.0
+    validation: list[dict[str, float]] = field(default_factory=list)
+    validation_metrics: list[dict[str, Any]] = field(default_factory=list)
+
+    # -- derived ------------------------------------------------------------------
+    @property
+    def shear_filter(self) -> ShearFilter | None:
+        if self.filter is None:
+            return None
+        b, a = self.filter
+        return ShearFilter((b[0], b[1], b[2]), (a[0], a[1], a[2]))
+
+    @property
+    def worst(self) -> dict[str, Any]:
+        """Worst of every metric over the design and check scenarios."""
+        ms = self.metrics + self.check_metrics + self.validation_metrics
+        out: dict[str, Any] = {}
+        for key in ms[0]:
+            if key == "scenario":
+                continue
+            vals = [m[key] for m in ms]
+            out[key] = all(vals) if isinstance(vals[0], bool) else float(max(vals))
+        return out
+
+    @property
+    def nominal(self) -> dict[str, Any]:
+        i = self.scenarios.index({}) if {} in self.scenarios else 0
+        return self.metrics[i]
+
+    @property
+    def certified(self) -> bool:
+        return bool(self.certificate.get("certified", False))
+
+    def reference_object(self) -> DiscreteReference:
+        return DiscreteReference(self.sample_time, np.asarray(self.reference))
+
+    # -- export -------------------------------------------------------------------
+    def to_json(self) -> str:
+        return json.dumps(
+            {
+                "method": self.method,
+                "params": self.params.to_dict(),
+                "gains": dataclasses.asdict(self.gains),
+                "filter": None
+                if self.filter is None
+                else {"b": self.filter[0], "a": self.filter[1]},
+                "reference": {
+                    "sample_time": self.sample_time,
+                    "values": list(map(float, self.reference)),
+                },
+                "target": self.target,
+                "spec": dataclasses.asdict(self.spec),
+                "scenarios": self.scenarios,
+                "check": self.check,
+                "metrics": self.metrics,
+                "check_metrics": self.check_metrics,
+                "worst": self.worst,
+                "certificate": self.certificate,
+                "n_modes": self.n_modes,
+                "shaper": self.shaper,
+                "validation": self.validation,
+                "validation_metrics": self.validation_metrics,
+                "assumptions": {
+                    "tracking_law": "V = (r_{j+1} - r_j)/(c T) - k1 (x - r_j) - k2 I - k F(z) s, "
+                    "I += T (x - r_j); measure at t_j, hold V on [t_j, t_j + T)",
+                    "saturation": "none in the metrics: the peak |V| is a constraint",
+                    "metrics_grid": "T/16",
+                },
+                "log": self.log,
+                "seconds": self.seconds,
+            },
+            indent=1,
+            default=_json_default,
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> MotionDesign:
+        d = json.loads(text)
+        spec = dict(d["spec"])
+        for key in ("k_bounds", "k1_bounds", "k2_bounds"):
+            spec[key] = tuple(spec[key])
+        f = d["filter"]
+        return cls(
+            d["method"],
+            ArmParams.from_dict(d["params"]),
+            Gains(**d["gains"]),
+            None if f is None else (f["b"], f["a"]),
+            np.asarray(d["reference"]["values"], dtype=float),
+            float(d["reference"]["sample_time"]),
+            float(d["target"]),
+            DesignSpec(**spec),
+            d["scenarios"],
+            d["check"],
+            d["metrics"],
+            d["check_metrics"],
+            d["certificate"],
+            int(d["n_modes"]),
+            d.get("shaper"),
+            d.get("log", []),
+            float(d.get("seconds", 0.0)),
+            d.get("validation", []),
+            d.get("validation_metrics", []),
+        )
+
+    def resimulate(
+        self,
+        model: str = "design",
+        scenarios: list[dict[str, float]] | None = None,
+        fem_elements: int = 48,
+    ) -> list[dict[str, Any]]:
+        """True metrics recomputed from the stored contents: ``model`` 'design' (N modes),
+        'fine' (2N modes) or 'fem' (Hermite FEM, ideal servo, lagged or torque drive)."""
+        if model not in ("design", "fine", "fem"):
+            raise ValueError(f"model must be 'design', 'fine' or 'fem', got {model!r}")
+        out = []
+        for s in scenarios if scenarios is not None else self.scenarios:
+            p = self.params.replace(**s).replace(voltage_limit=None)
+            out.append(
+                design_metrics(
+                    p,
+                    self.gains,
+                    self.reference_object(),
+                    self.spec,
+                    self.sample_time,
+                    2 * self.n_modes if model == "fine" else self.n_modes,
+                    fem_elements=fem_elements if model == "fem" else None,
+                    shear_filter=self.shear_filter,
+                    target=self.target,
+                )
+            )
+        return out
+
+    def responses(
+        self,
+        scenarios: list[dict[str, float]] | None = None,
+        t_final: float | None = None,
+        n_modes: int | None = None,
+    ) -> dict[str, Any]:
+        """Time responses of the design (design model, T/16 between samples): 't' [s],
+        'tip', 'x' [m] and 'voltage' [V] per scenario (default: the nominal arm and the
+        design scenarios), 'reference' (t_j, r_j) and 'labels'."""
+        sc = unique([{}] + list(self.scenarios)) if scenarios is None else list(scenarios)
+        tf = (
+            t_final
+            if t_final is not None
+            else min(self.spec.t_final, max(0.6, 4 * self.worst["tip_settling_s"]))
+        )
+        out: dict[str, Any] = {"tip": [], "x": [], "voltage": [], "labels": [], "scenarios": sc}
+        for s in sc:
+            q = self.params.replace(**s).replace(voltage_limit=None)
+            bl = BatchedLoop(q, self.sample_time, n_modes or self.n_modes)
+            f = None if self.filter is None else self.shear_filter.coefficients[None]  # type: ignore[union-attr]
+            r = bl.simulate(np.array([self.gains.as_array()]), np.asarray(self.reference), tf, f)
+            out["t"] = r["t"]
+            out["tip"].append(r["tip"][0])
+            out["x"].append(r["x"][0])
+            out["voltage"].append(r["voltage"][0])
+            out["labels"].append(", ".join(f"{k}={v:g}" for k, v in s.items()) or "nominal")
+        n_s = len(out["voltage"][0])
+        tj = np.arange(n_s) * self.sample_time
+        ref = np.asarray(self.reference)
+        out["reference"] = (tj, ref[np.minimum(np.arange(n_s), ref.size - 1)])
+        out["t_voltage"] = tj
+        return out
+
+    def plot(self, path: Any = None) -> Any:
+        from ..plotting import plot_design, save
+
+        fig = plot_design(self)
+        if path is not None:
+            save(fig, path)
+        return fig
+
+
+def _json_default(x: Any) -> Any:
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    return str(x)

@@ -1,0 +1,268 @@
+"""The search stages of :func:`~shearopt.design.motion.design_motion` that see many
+scenarios: robust gains (stable everywhere in a scenario box, by cutting planes), the
+robust shaped reference with a hold-out check, and the gains tuned together with the
+digital shear filter."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..params import ArmParams, Gains
+from ..sampled import sampled_loop
+from .filter import ShearFilter
+from .gains import Evaluator, pattern_search
+from .scenarios import feasible, metrics_list, unique, validation_sample
+from .shaping import shape_reference
+from .spec import DesignSpec
+
+__all__ = ["robust_gains", "robust_shaped", "tune_filter"]
+
+Array = NDArray[Any]
+
+
+def _filter_decode(u: Array) -> tuple[Array, Array]:
+    """u = (k, log k1, log k2, r_p, th_p, r_z, th_z) -> gains (P, 3), filters (P, 5)."""
+    u = np.atleast_2d(u)
+    g = np.column_stack([u[:, 0], np.exp(u[:, 1]), np.exp(u[:, 2])])
+    f = np.stack([ShearFilter.from_poles_zeros(*row[3:7]).coefficients for row in u])
+    return g, f
+
+
+def robust_shaped(
+    p: ArmParams,
+    gains: Gains,
+    T: float,
+    n_modes: int,
+    spec: DesignSpec,
+    target: float,
+    design_set: list[dict[str, float]],
+    check_set: list[dict[str, float]],
+    valid_set: list[dict[str, float]],
+    box: dict[str, Any] | None,
+    horizon: float | None,
+    seed: int,
+    filt: ShearFilter | None,
+    refinements: int = 3,
+) -> tuple[Array, dict[str, Any], list[dict[str, float]], list[dict[str, float]]]:
+    """The robust shaped reference with a hold-out check: after the cutting-plane LP
+    (:func:`shape_reference` over the design and check sets), a fresh validation sample
+    of the box that the LP never saw is simulated; if a point breaks the specification,
+    it joins the check set, the LP resumes from its last design set and a new fresh
+    sample is drawn (at most ``refinements`` times). Returns the reference, a summary,
+    and the final check and validation sets."""
+    lp_design = list(design_set)
+    history = []
+    for ref_round in range(refinements + 1):
+        sh = None
+        for h in (horizon,) if horizon is not None else (0.6, 1.2):
+            try:
+                sh = shape_reference(
+                    p,
+                    gains,
+                    T,
+                    n_modes,
+                    spec,
+                    target,
+                    scenarios=lp_design,
+                    horizon=min(h, spec.t_final),
+                    check=check_set,
+                    rounds=12,
+                    per_round=6,
+                    shear_filter=filt,
+                )
+                break
+            except RuntimeError:
+                if horizon is not None or h == 1.2:
+                    raise
+        assert sh is not None
+        reference = np.asarray(sh["x"])
+        vm = metrics_list(
+            p, valid_set, gains, reference, spec, T, n_modes, target, filt, 3 * spec.t_final
+        )
+        failed = [m["scenario"] for m in vm if not feasible(m, spec)]
+        history.append(
+            {
+                "lp_settling_s": sh["settling_index_time_s"],
+                "worst_checked_s": sh["worst_checked_s"],
+                "lp_design_set": len(sh["design_set"]),
+                "check_set": len(check_set),
+                "validation_failures": len(failed),
+            }
+        )
+        if not failed or box is None or ref_round == refinements:
+            break
+        check_set = unique(check_set + failed)
+        lp_design = sh["design_set"]
+        valid_set = validation_sample(box, len(valid_set), seed, 2 + ref_round)
+    assert sh is not None
+    info = {
+        "lp_settling_s": sh["settling_index_time_s"],
+        "worst_checked_s": sh["worst_checked_s"],
+        "velocity_limited_bound_s": sh["velocity_limited_bound_s"],
+        "horizon_s": float(reference.size * T),
+        "lp_design_set": sh["design_set"],
+        "refinements": len(history) - 1,
+        "history": history,
+        "rounds": sh["rounds"],
+    }
+    return reference, info, check_set, valid_set
+
+
+def robust_gains(
+    p: ArmParams,
+    design_set: list[dict[str, float]],
+    check_set: list[dict[str, float]],
+    T: float,
+    n_modes: int,
+    spec: DesignSpec,
+    seed: int,
+    log: list[dict[str, Any]],
+) -> tuple[Gains, list[dict[str, float]]]:
+    """Gains for a robust shaped reference: stable in every scenario of the design and
+    check sets (spectral radius <= rho_max at N and 2N modes), maximising the worst decay
+    rate of the vibration modes (the oscillatory eigenvalues) over the design set.
+
+    A global grid (7^3 plus random points) on the design set, a batched pattern search
+    from the best, then the check set; a check scenario that breaks stability joins the
+    design set and the search repeats (cutting planes). Returns the gains and the final
+    design set."""
+    from .gains import _box, _grid_points, _to_gains
+    from .metrics import batch_radii
+
+    rng = np.random.default_rng(seed)
+    lo, hi = _box(spec)
+    design = list(design_set)
+    loops: dict[str, Any] = {}
+
+    def loop(s: dict[str, float], n: int) -> Any:
+        key = repr(sorted(s.items())) + f"|{n}"
+        if key not in loops:
+            loops[key] = sampled_loop(p.replace(**s), T, n)
+        return loops[key]
+
+    def evaluate(g: Array, scen: list[dict[str, float]], n: int = n_modes) -> dict[str, Array]:
+        rho = np.zeros(g.shape[0])
+        vib = np.zeros(g.shape[0])
+        for s in scen:
+            r, rv = batch_radii(loop(s, n), g)
+            rho, vib = np.maximum(rho, r), np.maximum(vib, rv)
+        return {"rho": rho, "rank": np.where(rho <= spec.rho_max, vib, np.inf)}
+
+    for rnd in range(6):
+        ts = time.perf_counter()
+        pts = _grid_points(spec, 7, rng)
+        res = evaluate(_to_gains(pts), design)
+        if not np.any(np.isfinite(res["rank"])):
+            raise RuntimeError(
+                "design_motion: no gains in the search box are stable in every scenario "
+                f"of the design set ({len(design)} scenarios); shrink the scenario box"
+            )
+        starts = pts[np.argsort(res["rank"])[:3]]
+        best, val = pattern_search(
+            lambda g, d=design: evaluate(g, d), starts, lo, hi, 0.05 * (hi - lo), 30, rng, None
+        )
+        g = _to_gains(best[None])
+        bad = [
+            s
+            for s in check_set + design
+            if max(evaluate(g, [s])["rho"][0], evaluate(g, [s], 2 * n_modes)["rho"][0])
+            > spec.rho_max
+        ]
+        log.append(
+            {
+                "stage": "robust gains",
+                "round": rnd,
+                "design_set": len(design),
+                "worst_vibration_rate_per_s": float(-np.log(val) / T),
+                "unstable_checks": len(bad),
+                "seconds": time.perf_counter() - ts,
+            }
+        )
+        if not bad:
+            return Gains(*map(float, g[0])), design
+        design = unique(design + bad[:1])
+    raise RuntimeError("design_motion: the robust gains did not stabilise the check set")
+
+
+def tune_filter(
+    p: ArmParams,
+    design_set: list[dict[str, float]],
+    T: float,
+    n_modes: int,
+    target: float,
+    spec: DesignSpec,
+    quick: bool,
+    seed: int,
+    log: list[dict[str, Any]],
+) -> tuple[Gains, ShearFilter]:
+    """Gains and filter together: a batched random search over (k, log k1, log k2, r_p,
+    th_p, r_z, th_z), then a batched pattern search on the true metrics."""
+    ts = time.perf_counter()
+    scen = [p.replace(**s) for s in design_set]
+    ev = Evaluator(scen, T, n_modes, target, spec)
+    lo = np.array(
+        [
+            0.0,
+            np.log(max(spec.k1_bounds[0], 1e-3)),
+            np.log(max(spec.k2_bounds[0], 0.05)),
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]
+    )
+    hi = np.array(
+        [
+            4.0 * spec.k_bounds[1],
+            np.log(spec.k1_bounds[1]),
+            np.log(spec.k2_bounds[1]),
+            0.95,
+            np.pi,
+            1.0,
+            np.pi,
+        ]
+    )
+    rng = np.random.default_rng(seed)
+    n_rand = 600 if quick else 2400
+    u = lo + (hi - lo) * rng.random((n_rand, 7))
+
+    def evaluate(uu: Array) -> dict[str, Array]:
+        g, f = _filter_decode(uu)
+        return ev(g, filters=f)
+
+    vals = np.concatenate([evaluate(u[i : i + 300])["rank"] for i in range(0, n_rand, 300)])
+    feas = np.isfinite(vals)
+    log.append(
+        {
+            "stage": "filter global",
+            "candidates": n_rand,
+            "feasible": int(feas.sum()),
+            "best_s": float(vals.min()),
+            "seconds": time.perf_counter() - ts,
+        }
+    )
+    if not np.any(feas):
+        raise RuntimeError("design_motion (filter): no random candidate meets the specification")
+    ts = time.perf_counter()
+    starts = u[np.argsort(vals)[: 3 if not quick else 2]]
+    step = 0.08 * (hi - lo)
+    best, val = pattern_search(
+        evaluate,
+        starts,
+        lo,
+        hi,
+        step,
+        15 if quick else 40,
+        rng,
+        log,
+        decode=lambda x: x,
+    )
+    log.append({"stage": "filter local", "best_s": val, "seconds": time.perf_counter() - ts})
+    g, f = _filter_decode(best[None])
+    return Gains(*map(float, g[0])), ShearFilter(
+        (f[0][0], f[0][1], f[0][2]), (1.0, f[0][3], f[0][4])
+    )

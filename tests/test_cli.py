@@ -1,0 +1,123 @@
+"""The command line as a user meets it: tables, JSON, verdict lines, and every bad input
+of every subcommand answered by one line naming the option, exit 2, before any work."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from shearopt import Gains, paper_bounds
+from shearopt.cli import build_parser, main
+
+
+def test_bounds_by_hand(paper, paper_gains):
+    r = paper_bounds(paper, paper_gains)
+    c = 0.0925
+    assert r.quoted.k2_max == pytest.approx(246.74 / (2 * c))
+    assert r.computed.lambda1 == pytest.approx(78.91 * (1.87510407 / 0.6) ** 4, rel=1e-8)
+    assert r.quoted.k1_min == pytest.approx(4 * 0.6 / 78.91 * c * 0.5 * 0.85)
+    assert r.quoted.k1_max == pytest.approx(78.91 / (0.85 * 0.6) / c**2)
+    assert r.lambda1_ratio == pytest.approx(r.computed.lambda1 / (25 * np.pi**2), rel=1e-4)
+    assert not paper_bounds(paper, Gains(0.85, 79.2, 2000.0)).quoted.holds
+    assert paper_bounds(paper, Gains(0.85, 79.2, 2000.0)).computed.holds
+
+
+def test_spectrum_table_has_a_verdict_line(capsys):
+    assert main(["spectrum", "--omega-max", "600"]) == 0
+    out = capsys.readouterr().out
+    assert "verdict: exponentially stable" in out
+    assert main(["spectrum", "--omega-max", "600", "--k1", "-5"]) == 0
+    assert "verdict: unstable" in capsys.readouterr().out
+    assert main(["spectrum", "--omega-max", "600", "--motor-lag", "0.002"]) == 0
+    assert "verdict: not exponentially stable" in capsys.readouterr().out
+
+
+def test_spectrum_json_and_damped_modal(capsys):
+    assert main(["spectrum", "--omega-max", "600", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    im = [e["im"] for e in data["listed"] if e["im"] > 0]
+    assert im[0] == pytest.approx(86.6596, rel=1e-5)
+    assert data["verdict"] == "exponentially stable" and data["method"] == "exact"
+    # modal damping: the modal model with its resolution check (no self-comparison)
+    assert main(["spectrum", "--damping-ratio", "0.01", "--omega-max", "600", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["method"] == "modal" and any(e["resolved"] for e in data["listed"])
+
+
+def test_bounds_and_delay_commands(capsys):
+    assert main(["bounds"]) == 0
+    assert "246.74" in capsys.readouterr().out
+    assert main(["delay", "--motor-lag", "0.002", "--viscous-damping", "40", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert 0 < d["delay_margin_s"] < 1 and d["robust_to_small_delays"]
+    assert main(["delay"]) == 0
+    assert "tau* = 0" in capsys.readouterr().out  # the ideal servo is not delay-robust
+
+
+def test_map_command(tmp_path, capsys):
+    argv = ["map", "--k", "0.2:2:4", "--k1", "40,79.2", "--k2", "0.5", "--n-modes", "6"]
+    assert main([*argv, "--serial", "--no-progress", "--out", str(tmp_path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["points"] == 8 and (tmp_path / "map.nc").exists() and (tmp_path / "map.png").exists()
+
+
+def test_help_shows_defaults_and_units():
+    text = build_parser()._subparsers._group_actions[0].choices["spectrum"].format_help()
+    assert "(default: 78.91)" in text and "[N m^3/kg]" in text
+
+
+BAD = [
+    (["spectrum", "--alpha", "-1"], "--alpha"),
+    (["spectrum", "--k", "nan"], "--k"),
+    (["spectrum", "--k", "abc"], "--k"),
+    (["spectrum", "--gauge-spacing", "1.0"], "--gauge-spacing"),
+    (["spectrum", "--n-modes", "0"], "--n-modes"),
+    (["spectrum", "--n-modes", "100000"], "--n-modes"),
+    (["spectrum", "--omega-max", "0"], "--omega-max"),
+    (["spectrum", "--sensor", "laser"], "--sensor"),
+    (["spectrum", "--motor", "torque"], "--motor-lag"),
+    (["spectrum", "--damping-ratio", "1.5"], "--damping-ratio"),
+    (["spectrum", "--method", "magic"], "--method"),
+    (["bounds", "--k1", "abc"], "--k1"),
+    (["bounds", "--payload-ratio", "-1"], "--payload-ratio"),
+    (["map", "--var", "nonsense"], "--var"),
+    (["map", "--k", "0:1:0"], "--k"),
+    (["map", "--k1", "1:1:5"], "--k1"),
+    (["map", "--k2", "1,1"], "--k2"),
+    (["map", "--loop", "digital"], "--loop"),
+    (["map", "--sample-time", "abc"], "--sample-time"),
+    (["map", "--store", "x.h5"], "store"),
+    (["map", "--var", "delay_margin", "--loop", "sampled"], "--var delay_margin"),
+    (["delay", "--omega-max", "-3"], "--omega-max"),
+    (["delay", "--input-delay", "-1"], "--input-delay"),
+    (["design", "--method", "magic"], "--method"),
+    (["design", "--scenarios", "payload=0:1"], "--scenarios"),
+    (["design", "--scenarios", "payload_ratio=1:0"], "--scenarios"),
+    (["design", "--rho-max", "2"], "--rho-max"),
+    (["design", "--target", "x"], "--target"),
+    (["validate", "--bogus"], "--bogus"),
+    (["reproduce", "--out", "/proc/forbidden/x"], "--out"),
+]
+
+
+@pytest.mark.parametrize("argv,word", BAD)
+def test_bad_input_one_line_exit_2(argv, word):
+    proc = subprocess.run(
+        [sys.executable, "-m", "shearopt", *argv], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("shearopt: error:"), proc.stderr
+    assert word in lines[0], lines[0]
+
+
+def test_out_that_is_a_file(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert (
+        main(["map", "--k", "1", "--k1", "1,2", "--out", str(f), "--serial", "--no-progress"]) == 2
+    )
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out" in err
