@@ -13,7 +13,8 @@ import time
 import numpy as np
 
 from shearopt import ArmParams
-from shearopt.maps import MapConfig, _gain_polynomial, stability_map
+from shearopt.maps import stability_map
+from shearopt.model import ModalModel
 
 
 def _best(fn, repeat: int = 3) -> float:
@@ -44,7 +45,7 @@ def main(argv=None) -> int:
         )
     )
     # (a) the floor: eigvals alone on a prebuilt stack of the same matrices
-    m0, mg, mq, _ = _gain_polynomial(MapConfig(p, n_modes, True, None, False))
+    m0, mg, mq = ModalModel(p, n_modes, residual=True).gain_polynomial()
     G = np.stack(np.meshgrid(k, k1, k2, indexing="ij"), -1).reshape(-1, 3)
     mats = m0[None] + np.einsum("pi,ijk->pjk", G, mg) + np.einsum("pi,pj,ijkl->pkl", G, G, mq)
     t_floor = _best(lambda: np.linalg.eigvals(mats))
@@ -64,7 +65,7 @@ def main(argv=None) -> int:
         t_ctrl = (time.perf_counter() - t) / sub.shape[0]
         rows.append(("python-control ss(...).poles(), prebuilt A", 1 / t_ctrl))
         # what a user would otherwise write: build the model at each point, then poles()
-        from shearopt import Gains, ModalModel
+        from shearopt import Gains
 
         mdl = ModalModel(p, n_modes)
         t = time.perf_counter()

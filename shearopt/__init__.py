@@ -17,8 +17,32 @@ from .linear import DiscreteModel, LinearModel
 from .model import ModalModel
 from .modes import ModeSet, cantilever_modes, cantilever_roots, first_eigenvalue, static_deflection
 from .params import PAPER_LAMBDA1, ArmParams, Gains
+from .spectrum.result import Spectrum
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+
+_LAZY = {
+    # heavier stages, imported on first use (``import shearopt`` stays fast)
+    "FEMModel": ("fem", "FEMModel"),
+    "stability_map": ("maps", "stability_map"),
+    "MapConfig": ("maps", "MapConfig"),
+    "design_motion": ("design.motion", "design_motion"),
+    "MotionDesign": ("design.result", "MotionDesign"),
+    "DesignSpec": ("design.spec", "DesignSpec"),
+    "sensitivity": ("design.tradeoff", "sensitivity"),
+    "tradeoff": ("design.tradeoff", "tradeoff"),
+    "optimize_gains": ("design.gains", "optimize_gains"),
+}
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        import importlib
+
+        mod, attr = _LAZY[name]
+        return getattr(importlib.import_module(f".{mod}", __name__), attr)
+    raise AttributeError(f"module 'shearopt' has no attribute {name!r}")
+
 
 __all__ = [
     "ArmParams",
@@ -38,5 +62,7 @@ __all__ = [
     "eigenfunction",
     "paper_bounds",
     "BoundsReport",
+    "Spectrum",
+    *_LAZY,
     "__version__",
 ]

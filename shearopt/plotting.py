@@ -291,3 +291,74 @@ def plot_design(design: Any, responses: dict[str, Any] | None = None) -> Any:
         ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+def plot_sensitivity(ds: Any) -> Any:
+    """Sensitivity curves (:func:`shearopt.design.tradeoff.sensitivity`): residual tip
+    vibration (log scale) and tip settling per design against the swept value; unstable
+    points are marked on the axis."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True)
+    par = ds.attrs.get("parameter", "value")
+    x = ds["value"].values * (100.0 if par == "frequency" else 1.0)
+    for name in ds["design"].values:
+        res = ds["residual_vibration_m"].sel(design=name).values
+        ts = ds["tip_settling_s"].sel(design=name).values
+        (line,) = axes[0].semilogy(
+            x, np.where(np.isfinite(res), 1e3 * res, np.nan), label=str(name)
+        )
+        axes[1].plot(x, np.where(np.isfinite(ts), ts, np.nan), color=line.get_color())
+        bad = ~ds["stable"].sel(design=name).values
+        if bad.any():
+            axes[1].plot(x[bad], np.zeros(bad.sum()), "x", color=line.get_color())
+    axes[0].set_ylabel("residual tip vibration [mm]")
+    axes[1].set_ylabel("tip settling [s]")
+    axes[1].set_xlabel(
+        "first-mode frequency error [%]"
+        if par == "frequency"
+        else f"{par} [{ds.attrs.get('value_unit', '')}]"
+    )
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[1].text(0.01, 0.02, "x: unstable loop", transform=axes[1].transAxes, fontsize=8)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def plot_tradeoff(ds: Any) -> Any:
+    """Nominal vs worst-case tip settling per design (:func:`shearopt.design.tradeoff.tradeoff`),
+    the Pareto front joined; designs unstable somewhere in the box are drawn at the top."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.0, 4.6))
+    nom = ds["nominal_settling_s"].values
+    worst = ds["worst_settling_s"].values
+    front = ds["pareto"].values
+    finite = np.concatenate([nom[np.isfinite(nom)], worst[np.isfinite(worst)]])
+    top = 1.05 * float(finite.max()) if finite.size else 1.0
+    if not np.all(np.isfinite(worst)):
+        ax.axhline(top, color="tab:gray", lw=0.6, ls="--")
+        ax.text(
+            0.02,
+            0.97,
+            "dashed: unstable somewhere in the box",
+            transform=ax.transAxes,
+            fontsize=7,
+            va="top",
+        )
+    shown = np.where(np.isfinite(worst), worst, top)
+    for n, a, b, f in zip(ds["design"].values, nom, shown, front):
+        ax.plot(a, b, "o", color="tab:red" if f else "tab:gray")
+        ax.annotate(str(n), (a, b), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    order = np.argsort(nom[front])
+    ax.plot(
+        nom[front][order], shown[front][order], "-", color="tab:red", lw=1.0, label="Pareto front"
+    )
+    ax.plot([0.0, top], [0.0, top], ":", color="k", lw=0.8, label="worst = nominal")
+    ax.set_xlabel("nominal tip settling [s]")
+    ax.set_ylabel("worst-case tip settling over the box [s]")
+    ax.set_title(f"scenario box {ds.attrs.get('box', '')}", fontsize=8)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig

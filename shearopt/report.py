@@ -40,7 +40,7 @@ def _f(x: Any, fmt: str = ".4g") -> str:
     if x is None:
         return "-"
     if isinstance(x, float) and not np.isfinite(x):
-        return "nan"
+        return str(x)  # 'inf', '-inf' or 'nan'
     return format(x, fmt)
 
 
@@ -324,71 +324,166 @@ def section_figures(out: Path, quick: bool) -> Section:
 
 
 def section_optimization(out: Path, quick: bool) -> Section:
-    from .design import DEFAULT_PARAMS, DesignSpec, design_metrics, optimize_gains, shape_reference
+    from .design import DEFAULT_PARAMS, DesignSpec, design_metrics
+    from .design.motion import design_motion
     from .references import SetPoint
 
-    s = Section("Gain optimization for tip settling (the 8 ms loop)")
+    s = Section("Motion design for the 8 ms loop: gains, input shapers, shaped reference")
     spec = DesignSpec()
-    n = 8 if quick else 12
     p = DEFAULT_PARAMS
-    des = optimize_gains(
-        p, n_modes=n, grid=5, starts=2 if quick else 3, iterations=15 if quick else 40
+    methods = (
+        ("gains", "zv", "shaped")
+        if quick
+        else ("gains", "zv", "zvd", "zvdd", "ei", "shaped", "filter")
     )
-    paper = [
-        design_metrics(sc, Gains.paper_set_point(), SetPoint(0.1), spec, 0.008, n)
-        for sc in des.scenarios
+    paper = design_metrics(p, Gains.paper_set_point(), SetPoint(0.1), spec, 0.008, 12)
+    rows = [
+        [
+            "paper gains (step)",
+            "0.850, 79.2, 0.50",
+            f"{paper['tip_settling_s']:.4f}",
+            f"{paper['tip_overshoot_pct']:.2f}",
+            f"{paper['peak_voltage_V']:.2f}",
+            "-",
+            "-",
+        ]
     ]
-    shaped = shape_reference(p, des.gains, n_modes=n, spec=spec)
-    ref = shaped["reference"]
-    shaped_m = [design_metrics(sc, des.gains, ref, spec, 0.008, n) for sc in des.scenarios]
-    fine = des.resimulate(n_modes=2 * n)
-    rows = []
-    for name, g, ms in (
-        ("paper gains", Gains.paper_set_point(), paper),
-        ("optimized", des.gains, des.metrics),
-        (f"optimized, N = {2 * n}", des.gains, fine),
-        ("optimized + shaped reference", des.gains, shaped_m),
-    ):
-        m = ms[0]
+    s.numbers["paper"] = paper
+    designs: dict[str, Any] = {}
+    for m in methods:
+        fixed = (
+            designs["gains"].gains if m not in ("gains", "filter") and "gains" in designs else None
+        )
+        d = design_motion(p, method=m, quick=quick, gains=fixed)
+        designs[m] = d
+        fem = d.certificate["fem"][0]
+        g = d.gains
         rows.append(
             [
-                name,
+                m,
                 f"{g.k:.3f}, {g.k1:.1f}, {g.k2:.2f}",
-                f"{m['tip_settling_s']:.3f}",
-                f"{m['cart_settling_s']:.3f}",
-                f"{m['tip_overshoot_pct']:.2f}",
-                f"{m['cart_overshoot_pct']:.2f}",
-                f"{m['peak_voltage_V']:.2f}",
-                f"{m['spectral_radius']:.6f}",
+                f"{d.nominal['tip_settling_s']:.4f}",
+                f"{d.nominal['tip_overshoot_pct']:.2f}",
+                f"{d.nominal['peak_voltage_V']:.2f}",
+                f"{fem['tip_settling_s']:.4f}",
+                f"{d.certified} ({d.seconds:.1f} s)",
             ]
         )
+        s.numbers[m] = {
+            "nominal": d.nominal,
+            "certificate_reasons": d.certificate["reasons"],
+            "gains": g.as_array(),
+            "seconds": d.seconds,
+        }
     s.tables.append(
         (
             [
                 "design",
                 "k, k1, k2",
                 "tip settling [s]",
-                "cart settling [s]",
                 "tip overshoot [%]",
-                "cart overshoot [%]",
                 "peak V [V]",
-                "spectral radius",
+                "FEM tip settling [s]",
+                "certified (design time)",
+            ],
+            rows,
+        )
+    )
+    designs["shaped"].plot(out / "design_shaped.png")
+    s.images.append(
+        ("design_shaped.png", "The shaped reference on the optimized gains: tip, cart and voltage.")
+    )
+    vel = 0.1 / (p.servo_gain * spec.voltage_limit)
+    s.text.append(
+        f"Assumptions (not in the paper): {p.sensor} sensor, {100 * p.damping_ratio:g} % modal damping, "
+        f"|V| <= {spec.voltage_limit:g} V, 2 % band, cart overshoot <= {100 * spec.cart_overshoot:g} %, "
+        f"tip overshoot <= {100 * spec.tip_overshoot:g} %, spectral radius <= {spec.rho_max}; design "
+        "model N = 12 modes, metrics re-derived at 2N and in the Hermite FEM (32 elements); "
+        "certified = LMI at N and 2N, radius at 2N and the FEM loop meeting the spec. The shapers are "
+        "designed on the 8 ms grid for the loop's dominant mode. The velocity-limited minimum move "
+        f"time is {vel:.4f} s. Robust designs over a payload/damping/lag box: "
+        "studies/motion_design.py."
+    )
+    return s
+
+
+def section_delay(out: Path, quick: bool) -> Section:
+    """Input delay: the small-delay verdict per drive and damping model (the
+    high-frequency loop gain, Logemann-Rebarber-Weiss 1996) and the delay margin over a
+    gain slice of the Kelvin-Voigt damped arm."""
+    from .delay import delay_margin_map, high_frequency_gain
+    from .plotting import plot_map_slice, save
+
+    s = Section("Input delay: does stability survive a small delay? Delay margins")
+    g = Gains.paper_set_point()
+    base = ArmParams.paper()
+    cases = [
+        ("ideal servo", base),
+        ("ideal servo, gauges", base.replace(sensor="gauges")),
+        ("lag 2 ms", base.replace(motor_lag=0.002)),
+        ("lag 2 ms, viscous 5 1/s", base.replace(motor_lag=0.002, viscous_damping=5.0)),
+        ("Kelvin-Voigt 1e-4 s", base.replace(kelvin_voigt=1e-4)),
+        (
+            "torque drive 2 ms, Kelvin-Voigt 1e-4 s",
+            base.replace(motor="torque", motor_lag=0.002, kelvin_voigt=1e-4),
+        ),
+    ]
+    rows = []
+    for name, p in cases:
+        try:
+            hf = high_frequency_gain(p, g)
+        except ValueError as exc:
+            rows.append([name, "-", "-", f"not supported: {exc}"])
+            continue
+        lim = hf["limsup"]
+        robust = bool(np.isfinite(lim) and lim < 1.0)
+        rows.append(
+            [
+                name,
+                _f(float(lim), ".4g"),
+                _f(float(hf["trend"]), ".3g"),
+                "survives every small delay" if robust else "destroyed by arbitrarily small delays",
+            ]
+        )
+        s.numbers[name] = {"limsup": float(lim), "trend": float(hf["trend"]), "robust": robust}
+    s.tables.append(
+        (
+            [
+                "loop (k = 0.85, k1 = 79.2, k2 = 0.5)",
+                "limsup |L(i w)|",
+                "trend",
+                "small-delay verdict",
             ],
             rows,
         )
     )
     s.text.append(
-        f"Assumptions (not in the paper): {p.sensor} sensor, {100 * p.damping_ratio:g} % modal damping, "
-        f"|V| <= {spec.voltage_limit:g} V, 2 % band, cart overshoot <= {100 * spec.cart_overshoot:g} %, "
-        f"tip overshoot <= {100 * spec.tip_overshoot:g} %, spectral radius <= {spec.rho_max}. "
-        f"Certificates (LMI, N = {n} and {2 * n}): {[c['certified'] for c in des.certificate]}. "
-        f"The velocity-limited minimum move time is {shaped['velocity_limited_bound_s']:.3f} s."
+        "Criterion: a stable loop keeps its stability under every small enough input delay iff "
+        "the high-frequency loop gain stays below 1 (Logemann, Rebarber and Weiss, SIAM J. Control "
+        "Optim. 34(2), 1996; Datko, Lagnese and Polis 1986 for boundary-damped beams). Root tracking "
+        "as tau_d -> 0 confirms each verdict in tests/test_delay.py."
     )
-    s.numbers = {
-        "design": json.loads(des.to_json()),
-        "paper": paper,
-        "shaped": shaped_m,
-        "shaped_lp_settling_s": shaped["settling_index_time_s"],
+    n = 5 if quick else 16
+    q = base.replace(kelvin_voigt=1e-4)
+    dm = delay_margin_map(q, np.linspace(0.05, 2.0, n), np.linspace(10.0, 200.0, n), 0.5)
+    shown = dm.assign(delay_margin_ms=1e3 * dm["delay_margin"], stable=dm["delay_margin"] > 0)
+    shown["delay_margin_ms"].attrs["units"] = "ms"
+    fig = plot_map_slice(
+        shown,
+        var="delay_margin_ms",
+        mark=g,
+        title="delay margin, Kelvin-Voigt eta = 1e-4 s, k2 = 0.5 (grey: tau* = 0)",
+    )
+    save(fig, out / "delay_margin.png")
+    s.images.append(
+        (
+            "delay_margin.png",
+            "Delay margin tau* [ms] over (k, k1) at k2 = 0.5, Kelvin-Voigt eta = 1e-4 s.",
+        )
+    )
+    s.numbers["delay_margin_ms"] = {
+        "min": float(dm["delay_margin"].min()) * 1e3,
+        "max": float(dm["delay_margin"].max()) * 1e3,
     }
     return s
 
@@ -422,6 +517,7 @@ SECTIONS: list[tuple[str, Callable[[Path, bool], Section]]] = [
     ("sampled", section_sampled),
     ("figures", section_figures),
     ("optimization", section_optimization),
+    ("delay", section_delay),
     ("validation", section_validation),
 ]
 

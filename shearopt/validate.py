@@ -370,6 +370,47 @@ def claim9(quick: bool) -> Claim:
     )
 
 
+def claim10(quick: bool) -> Claim:
+    """Implicit in the experiments: the exponential stability of (16) carries over to an
+    implementation, i.e. survives the small input delay every digital controller has."""
+    from .delay import high_frequency_gain
+
+    g = Gains(0.85, **PI)
+    cases = {
+        "ideal servo (the paper's model)": PAPER,
+        "lag 2 ms": PAPER.replace(motor_lag=0.002),
+        "lag 2 ms + viscous 5 1/s": PAPER.replace(motor_lag=0.002, viscous_damping=5.0),
+        "Kelvin-Voigt 1e-4 s": PAPER.replace(kelvin_voigt=1e-4),
+    }
+    rows = {}
+    for name, p in cases.items():
+        hf = high_frequency_gain(p, g)
+        lim = float(hf["limsup"])
+        rows[name] = {"loop_gain_limsup": lim, "robust": bool(np.isfinite(lim) and lim < 1.0)}
+    ideal = rows["ideal servo (the paper's model)"]
+    kv = rows["Kelvin-Voigt 1e-4 s"]
+    return Claim(
+        10,
+        "(implicit) The exponentially stable loop (16) stays stable when implemented, i.e. "
+        "with the small input delay of any digital controller.",
+        "Sec. III-IV",
+        "high-frequency loop gain |L(i w)| as w -> inf of the exact characteristic function "
+        "(Logemann, Rebarber and Weiss 1996: robust to small delays iff limsup < 1), root "
+        "tracking as tau_d -> 0 in tests/test_delay.py",
+        "holds" if ideal["robust"] else "refuted",
+        rows,
+        "with the paper's ideal servo the loop gain grows without bound at high frequency "
+        f"(limsup {ideal['loop_gain_limsup']:.3g}): an arbitrarily small input delay destabilises "
+        "the PDE loop (its roots run to Re > 0 as tau_d -> 0), so the proof does not carry over to "
+        "a digital controller as it stands. A drive lag alone does not cure it "
+        f"(limsup {rows['lag 2 ms']['loop_gain_limsup']:.3g}), nor does viscous air damping "
+        f"({rows['lag 2 ms + viscous 5 1/s']['loop_gain_limsup']:.3g}); internal (Kelvin-Voigt) damping "
+        f"does (limsup {kv['loop_gain_limsup']:.3g} < 1): then every small delay is tolerated. "
+        "The experiment worked because the real arm is damped and the 8 ms loop only sees the "
+        "modes below its sampling rate (see the sampled-data section).",
+    )
+
+
 def fem_energy_check(n_elements: int = 64, t_final: float = 2.0) -> dict[str, float]:
     """FEM free response of (4) from a smooth compatible deflection: energy lost against
     the integrated boundary rate, and the decay rate of E(t) against 2 Re(lambda_1)."""
@@ -434,11 +475,12 @@ CLAIMS: list[Callable[[bool], Claim]] = [
     claim7,
     claim8,
     claim9,
+    claim10,
 ]
 
 
 def claims(quick: bool = False) -> list[Claim]:
-    """All nine verdicts."""
+    """All ten verdicts."""
     return [fn(quick) for fn in CLAIMS]
 
 

@@ -95,3 +95,22 @@ def test_claim9_energy_rate(quick_claims):
     assert c.verdict == "corrected"
     assert c.numbers["ratio_to_c_k"] == pytest.approx(1.0, rel=1e-9)
     assert c.numbers["ratio_to_c_k_over_alpha"] == pytest.approx(78.91, rel=1e-9)
+
+
+def test_claim10_small_delays(quick_claims):
+    """The verdict from the high-frequency loop gain (LRW 1996), confirmed independently by
+    the roots of the exact delayed characteristic function at a small delay: the ideal
+    servo has a root with Re > 0 at tau_d = 0.1 ms, the Kelvin-Voigt arm none."""
+    from shearopt.delay import _max_re_with_delay
+    from shearopt.params import ArmParams, Gains
+
+    c = quick_claims[10]
+    assert c.verdict == "refuted"
+    rows = c.numbers
+    assert not rows["ideal servo (the paper's model)"]["robust"]
+    assert not rows["lag 2 ms"]["robust"]
+    assert rows["Kelvin-Voigt 1e-4 s"]["robust"]
+    g = Gains(0.85, 79.2, 0.5)
+    p = ArmParams.paper()
+    assert _max_re_with_delay(p, g, 1e-4)[0] > 100.0
+    assert _max_re_with_delay(p.replace(kelvin_voigt=1e-4), g, 1e-4)[0] < 0.0

@@ -102,7 +102,7 @@ def test_claims_study_and_cli(tmp_path, capsys):
 
     capsys.readouterr()
     assert main(["validate", "--quick", "--json"]) == 0
-    assert len(json.loads(capsys.readouterr().out)) == 9
+    assert len(json.loads(capsys.readouterr().out)) == 10
 
 
 def test_optimize_cli_and_study(tmp_path, capsys):

@@ -54,7 +54,8 @@ def design_metrics(
     target: float | None = None,
 ) -> dict[str, Any]:
     """True metrics of one design in one scenario (simulate on a T/16 grid), in the modal
-    model with ``n_modes`` or, with ``fem_elements``, in the Hermite FEM (ideal servo).
+    model with ``n_modes`` or, with ``fem_elements``, in the Hermite FEM (ideal servo,
+    lagged or torque drive).
     ``target`` is the final position (default: the reference's final value). [SI]"""
     tf = (t_final or spec.t_final) + 1.0
     plant = None

@@ -444,9 +444,9 @@ def _certificate(
         elif not f.get("meets_spec", True):
             reasons.append(
                 f"{where}: the specification fails (tip settling {f['tip_settling_s']:.4g} s, "
-                f"tip overshoot {f['tip_overshoot_pct']:.3g} % <= {100 * spec.tip_overshoot:g} %, "
-                f"peak {f['peak_voltage_V']:.3g} V <= {spec.voltage_limit:g} V); "
-                "a design model with more modes (n_modes) resolves it"
+                f"tip overshoot {f['tip_overshoot_pct']:.4g} % (limit {100 * spec.tip_overshoot:g} %), "
+                f"peak {f['peak_voltage_V']:.4g} V (limit {spec.voltage_limit:g} V)): the design "
+                "sits at the edge of the spec in the design model; raise n_modes or tighten the spec"
             )
     n_bad = sum(
         not (m["spectral_radius"] <= spec.rho_max and m["spectral_radius_2N"] <= spec.rho_max)

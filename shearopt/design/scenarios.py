@@ -62,8 +62,13 @@ def scenario_sets(
     rng = np.random.default_rng(seed)
     rnd = [{n: float(rng.uniform(a, b)) for n, (a, b) in zip(names, lohi)} for _ in range(n_random)]
     val = validation_sample(scenarios, n_validation, seed, 1)
-    check = [s for s in unique(grid + rnd) if s not in design]
+    check = [s for s in unique(grid + rnd) if not any(_same(s, d) for d in design)]
     return design, check, val
+
+
+def _same(a: dict[str, float], b: dict[str, float]) -> bool:
+    """The same scenario up to round-off (a grid midpoint vs the box center)."""
+    return a.keys() == b.keys() and all(abs(a[k] - b[k]) <= 1e-12 * max(1.0, abs(b[k])) for k in a)
 
 
 def validation_sample(

@@ -117,7 +117,7 @@ class ShapingLP:
         self.inf = inf
         over_t = abs(target) * 0.97 * spec.tip_overshoot
         over_c = abs(target) * 0.97 * spec.cart_overshoot
-        vlim = spec.voltage_limit * 0.999
+        vlim = spec.voltage_limit * 0.99  # 1 % margin: the FEM peak differs by ~0.2 %
         blocks: list[Any] = []  # (rows A (m, n), sigma coefficient, upper bound, times or None)
         for m in maps:
             blocks.append((m.tip, -1.0, np.full(m.t.size, target + band), m.t))

@@ -1,0 +1,142 @@
+"""Measure the numbers the README quotes and write them into it.
+
+    python studies/readme_numbers.py [--readme README.md] [--study results/motion_design]
+                                     [--tests] [--dry-run]
+
+Runs ``reproduce`` (full and --quick, timed) into a temporary folder and reads its
+numbers.json; reads the motion-design study's motion_design.json (runs
+``studies/motion_design.py`` first if it is missing: about 15 min on 2 cores); times
+``exact_spectrum(omega_max=1e4)``; with --tests, times the README's test command. The
+block between the markers ``<!-- numbers:begin -->`` and ``<!-- numbers:end -->`` of the
+README is replaced with the result (nothing else is touched); --dry-run prints it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+BEGIN, END = "<!-- numbers:begin -->", "<!-- numbers:end -->"
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _timed(fn) -> tuple[object, float]:
+    t = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t
+
+
+def _study(path: Path) -> dict:
+    f = path / "motion_design.json"
+    if not f.exists():
+        spec = importlib.util.spec_from_file_location(
+            "motion_design", ROOT / "studies" / "motion_design.py"
+        )
+        assert spec is not None and spec.loader is not None
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        mod.main(["--out", str(path)])
+    return json.loads(f.read_text())
+
+
+def measure(study_dir: Path, tests: bool) -> list[str]:
+    import shearopt as so
+    from shearopt.report import reproduce
+
+    with tempfile.TemporaryDirectory() as tmp:
+        _, t_full = _timed(lambda: reproduce(Path(tmp) / "full", progress=False))
+        _, t_quick = _timed(lambda: reproduce(Path(tmp) / "quick", quick=True, progress=False))
+        nums = json.loads((Path(tmp) / "full" / "numbers.json").read_text())
+    p, g = so.ArmParams.paper(), so.Gains.paper_set_point()
+    so.exact_spectrum(p, g, omega_max=1e4)
+    t_ex = min(_timed(lambda: so.exact_spectrum(p, g, omega_max=1e4))[1] for _ in range(3))
+    sp = so.exact_spectrum(p, g, omega_max=1e4)
+    opt = next(v for k, v in nums.items() if k.startswith("Motion design"))
+    delay = next(v for k, v in nums.items() if k.startswith("Input delay"))
+    study = _study(study_dir)
+    d = study["designs"]
+    lines = [
+        f"Measured on {os.cpu_count()} cores, Python {platform.python_version()}, shearopt "
+        f"{so.__version__}, by `python studies/readme_numbers.py` ({time.strftime('%Y-%m-%d')}).",
+        "",
+        f"- `shearopt reproduce`: {t_full:.0f} s (full), {t_quick:.0f} s (`--quick`).",
+        f"- `exact_spectrum(omega_max=1e4)` at the paper's gains: {t_ex:.2f} s; decay rate of the "
+        f"PDE loop {sp.decay_rate:.7f} 1/s (the PI root), exponentially stable: "
+        f"{sp.exponentially_stable}.",
+        "- Motion design of the 0.1 m move, 8 ms loop, gauges, 1 % damping, |V| <= 10 V "
+        "(2 % tip settling; design model N = 12, certified = LMI at N and 2N and the FEM loop):",
+        "",
+        "  | design | tip settling [s] | certified | design time [s] |",
+        "  |---|---|---|---|",
+        f"  | paper gains, step | {opt['paper']['tip_settling_s']:.4f} | - | - |",
+    ]
+    for name in ("gains", "zv", "zvd", "zvdd", "ei", "filter", "shaped"):
+        if name in d:
+            lines.append(
+                f"  | {name} | {d[name]['nominal']['tip_settling_s']:.4f} | {d[name]['certified']} | "
+                f"{d[name]['seconds']:.1f} |"
+            )
+    robust = d.get("shaped (robust box)")
+    if robust is not None:
+        n = robust.get("scenarios_checked", "?")
+        lines += [
+            "",
+            f"- Robust shaped reference over payload 0-1, damping 0.25-2 %, drive lag 0-5 ms: worst "
+            f"tip settling {robust['worst']['tip_settling_s']:.3f} s over the {n} scenarios checked "
+            f"(certified: {robust['certified']}; {robust['seconds']:.0f} s). The nominal designs are "
+            "unstable somewhere in that box.",
+        ]
+    robust_delay = [k for k, v in delay.items() if isinstance(v, dict) and v.get("robust")]
+    fragile = [
+        k for k, v in delay.items() if isinstance(v, dict) and "robust" in v and not v["robust"]
+    ]
+    lines += [
+        f"- Small input delays (paper's gains): destroyed by arbitrarily small delays: "
+        f"{', '.join(fragile)}; tolerated: {', '.join(robust_delay)}.",
+    ]
+    if tests:
+        _, t_tests = _timed(
+            lambda: subprocess.run(
+                [sys.executable, "-m", "pytest", "-q"], cwd=ROOT, check=True, capture_output=True
+            )
+        )
+        lines.append(f"- The README's test command (the whole suite): {t_tests:.0f} s.")
+    return lines
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--readme", default=str(ROOT / "README.md"))
+    ap.add_argument("--study", default=str(ROOT / "results" / "motion_design"))
+    ap.add_argument("--tests", action="store_true")
+    ap.add_argument("--dry-run", action="store_true")
+    ns = ap.parse_args(argv)
+    block = "\n".join(measure(Path(ns.study), ns.tests))
+    if ns.dry_run:
+        print(block)
+        return 0
+    readme = Path(ns.readme)
+    text = readme.read_text()
+    if BEGIN not in text or END not in text:
+        print(f"{readme}: no {BEGIN} ... {END} block", file=sys.stderr)
+        return 2
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    readme.write_text(f"{head}{BEGIN}\n{block}\n{END}{tail}")
+    print(block)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

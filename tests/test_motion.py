@@ -1,0 +1,196 @@
+"""design_motion, MotionDesign and the sensitivity/trade-off tools.
+
+Oracles: the stored metrics come from the batched simulator (design/batched.py); they
+are re-derived by the independent time-stepping simulator (shearopt.simulate) in the
+design model, in the 2N-mode model and in the Hermite FEM. The frequency-error
+convention is checked against the cantilever's closed-form frequencies
+omega_n = beta_n^2 sqrt(alpha) (beta_1 l = 1.8751, Meirovitch, Fundamentals of
+Vibrations, 2001, Table 8.1). The Pareto filter is checked against the definition by
+a brute-force double loop.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from shearopt.design.motion import METHODS, design_motion
+from shearopt.design.result import MotionDesign
+from shearopt.design.scenarios import scenario_sets, validation_sample
+from shearopt.design.spec import DEFAULT_PARAMS, DesignSpec
+from shearopt.design.tradeoff import pareto_mask, sensitivity, tradeoff
+from shearopt.fem import FEMModel, fem_held_plant
+from shearopt.params import Gains
+from shearopt.sampled import sampled_loop
+
+T = 0.008
+
+
+@pytest.fixture(scope="module")
+def designs():
+    return {m: design_motion(method=m, quick=True) for m in ("gains", "zv", "shaped")}
+
+
+def test_methods_listed():
+    assert set(METHODS) == {"gains", "filter", "shaped", "zv", "zvd", "zvdd", "ei"}
+
+
+def test_gains_design_is_certified_and_meets_its_spec(designs):
+    d = designs["gains"]
+    assert d.certified and not d.certificate["reasons"]
+    w = d.worst
+    assert w["tip_settled"] and w["tip_overshoot_pct"] <= 100 * d.spec.tip_overshoot + 1e-6
+    assert w["peak_voltage_V"] <= d.spec.voltage_limit
+    # better than the paper's gains on the same loop (0.883 s, tests/test_optimize.py)
+    assert w["tip_settling_s"] < 0.88
+    for name in ("zv", "shaped"):
+        assert designs[name].certified, designs[name].certificate["reasons"]
+
+
+@pytest.mark.parametrize("model,tol_s", [("design", 2e-3), ("fine", 5e-3), ("fem", 5e-3)])
+def test_stored_metrics_are_reproduced_by_the_independent_simulator(designs, model, tol_s):
+    for name in ("gains", "zv"):
+        d = designs[name]
+        again = d.resimulate(model, fem_elements=32)[0]
+        m = d.nominal
+        assert again["tip_settling_s"] == pytest.approx(m["tip_settling_s"], abs=tol_s), name
+        assert again["tip_overshoot_pct"] == pytest.approx(m["tip_overshoot_pct"], abs=0.1), name
+        assert again["peak_voltage_V"] == pytest.approx(m["peak_voltage_V"], rel=0.02), name
+
+
+def test_json_round_trip_keeps_every_field_and_the_metrics(designs, tmp_path):
+    for d in designs.values():
+        text = d.to_json()
+        back = MotionDesign.from_json(text)
+        assert back.gains == d.gains and back.method == d.method
+        np.testing.assert_array_equal(back.reference, d.reference)
+        assert back.worst == pytest.approx(json.loads(text)["worst"])
+        assert back.resimulate("design")[0]["tip_settling_s"] == pytest.approx(
+            d.nominal["tip_settling_s"], abs=2e-3
+        )
+
+
+def test_shaped_methods_beat_the_step_and_respect_the_velocity_limit(designs):
+    g = designs["gains"].worst["tip_settling_s"]
+    vel = abs(designs["zv"].target) / (DEFAULT_PARAMS.servo_gain * 10.0)  # 0.108 s
+    for name in ("zv", "shaped"):
+        d = designs[name]
+        assert d.gains == designs["gains"].gains
+        assert vel - T <= d.worst["tip_settling_s"] < 0.5 * g
+        assert d.reference[-1] == pytest.approx(d.target)
+    # a shaper's reference is its impulse train convolved with a ramp from rest: it starts
+    # at 0, never decreases, and its feedforward (r_{j+1} - r_j)/(c T) alone stays within
+    # the voltage limit
+    r = np.r_[0.0, designs["zv"].reference]
+    assert np.all(np.diff(r) >= -1e-12)
+    assert np.diff(r).max() / (DEFAULT_PARAMS.servo_gain * T) <= 10.0 * (1 + 1e-6)
+
+
+def test_an_infeasible_spec_raises_instead_of_returning_a_design():
+    with pytest.raises(RuntimeError, match="zv"):
+        # the velocity-limited move alone takes 0.108 s
+        design_motion(method="zv", gains=Gains(1.2216, 69.37, 1.52), spec=DesignSpec(t_final=0.1))
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"method": "pid"}, "method"),
+        ({"sample_time": -1.0}, "sample_time"),
+        ({"target": 0.0}, "target"),
+        ({"scenarios": {"mass": (0, 1)}}, "mass"),
+        ({"scenarios": {"payload_ratio": (1, 0)}}, "lo <= hi"),
+    ],
+)
+def test_bad_input_names_the_parameter(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        design_motion(**kwargs)
+
+
+def test_scenario_sets_of_a_box():
+    box = {"payload_ratio": (0.0, 1.0), "damping_ratio": (0.0025, 0.02), "motor_lag": (0.0, 0.005)}
+    design, check, val = scenario_sets(box, n_random=30, seed=3, n_validation=12, levels=3)
+    assert len(design) == 1 + 8  # center and corners
+    assert design[0] == {"payload_ratio": 0.5, "damping_ratio": 0.01125, "motor_lag": 0.0025}
+    assert not any(s in design for s in check)
+    assert len(check) == 27 - 9 + 30  # 3-level grid without the center and corners
+    assert len(val) == 12 and not any(s in check or s in design for s in val)
+    for s in check + val:
+        for k, (lo, hi) in box.items():
+            assert lo <= s[k] <= hi
+    # reproducible, and the validation stream differs from the check stream
+    assert scenario_sets(box, 30, 3, 12, 3) == (design, check, val)
+    assert validation_sample(box, 12, 3, 2) != val
+    assert scenario_sets(None) == ([{}], [], [])
+
+
+def test_frequency_error_scales_the_cantilever_frequencies_by_one_plus_e():
+    from shearopt.modes import cantilever_modes
+
+    p = DEFAULT_PARAMS
+    w0 = cantilever_modes(p.replace(payload_ratio=0.0), 3).omega
+    assert w0[0] == pytest.approx(1.8751**2 * np.sqrt(p.alpha) / p.length**2, rel=1e-4)
+    for e in (-0.5, 0.3):
+        q = p.replace(alpha=p.alpha * (1 + e) ** 2, payload_ratio=0.0)
+        np.testing.assert_allclose(cantilever_modes(q, 3).omega, (1 + e) * w0, rtol=1e-12)
+
+
+def test_sensitivity_curves_at_zero_error_match_the_design_and_find_the_instability(designs):
+    s = sensitivity(designs, values=[-0.25, 0.0, 0.1])
+    assert list(s.design.values) == ["gains", "zv", "shaped"]
+    for name, d in designs.items():
+        assert float(s.tip_settling_s.sel(design=name, value=0.0)) == pytest.approx(
+            d.nominal["tip_settling_s"], abs=2e-3
+        )
+        assert bool(s.meets_spec.sel(design=name, value=0.0))
+    # a 25 % lower first-mode frequency (alpha x 0.5625) destabilises the optimized gains;
+    # the 2N-mode model and the FEM confirm it (independent plants)
+    assert not s.stable.sel(value=-0.25).any()
+    q = DEFAULT_PARAMS.replace(alpha=DEFAULT_PARAMS.alpha * 0.75**2)
+    g = designs["gains"].gains
+    from shearopt.design.metrics import radii
+
+    assert radii(sampled_loop(q, T, 24), g, None)[0] > 1.01
+    assert radii(sampled_loop(q, T, plant=fem_held_plant(FEMModel(q, 32))), g, None)[0] > 1.01
+    assert np.isinf(s.tip_settling_s.sel(value=-0.25)).all()
+
+
+def test_sensitivity_bad_input(designs):
+    with pytest.raises(ValueError, match="designs"):
+        sensitivity([])
+    with pytest.raises(ValueError, match="parameter"):
+        sensitivity(designs["zv"], parameter="mass")
+    with pytest.raises(ValueError, match="> -1"):
+        sensitivity(designs["zv"], values=[-1.0])
+    with pytest.raises(ValueError, match="box"):
+        tradeoff(designs["zv"], {})
+
+
+def test_pareto_mask_against_the_definition():
+    rng = np.random.default_rng(1)
+    pts = rng.random((60, 2))
+    pts[5] = pts[7]  # ties: neither dominates the other
+    brute = np.array(
+        [
+            not any(np.all(q <= p) and np.any(q < p) for j, q in enumerate(pts) if j != i)
+            for i, p in enumerate(pts)
+        ]
+    )
+    np.testing.assert_array_equal(pareto_mask(pts), brute)
+
+
+def test_tradeoff_front(designs):
+    tr = tradeoff(designs, {"payload_ratio": (0.0, 0.5)}, n_samples=3)
+    nom = tr.nominal_settling_s.values
+    worst = tr.worst_settling_s.values
+    assert np.all(worst >= nom - 1e-12)
+    i = list(tr.design.values).index("shaped")
+    assert bool(tr.pareto.values[i])  # the fastest nominal design is never dominated
+
+
+def test_plot_renders(designs, tmp_path):
+    path = tmp_path / "zv.png"
+    designs["zv"].plot(path)
+    assert path.stat().st_size > 10_000
