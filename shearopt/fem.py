@@ -124,8 +124,17 @@ class FEMModel:
     """
 
     def __init__(self, params: ArmParams, n_elements: int = 64) -> None:
-        if isinstance(n_elements, bool) or int(n_elements) != n_elements or n_elements < 1:
-            raise ValueError(f"n_elements must be an integer >= 1 [-], got {n_elements!r}")
+        from . import _validate as check
+        from .resources import check_memory
+
+        n_elements = check.integer("n_elements", n_elements, lo=1)
+        # dense mass, stiffness and closed-loop matrices of order 2 n_elements + 4, and
+        # the eigensolver's complex copies
+        check_memory(
+            8 * 24.0 * (2 * n_elements + 6) ** 2,
+            f"FEMModel with {n_elements} elements",
+            "lower n_elements [-] (64 elements match the low modes to 1e-6)",
+        )
         if params.controller == "shear_rate":
             raise ValueError("FEMModel: controller='shear_rate' is not discretized; use ModalModel")
         if params.input_delay > 0:

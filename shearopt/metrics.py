@@ -31,7 +31,9 @@ def step_info(
     y : array
         Signal.
     final : float, optional
-        Final value; default the last sample.
+        Final value; default the last sample. Give the model's final value (the
+        reference's target, or the DC gain) where it is known: with the last sample a
+        response that has not settled reads as settled at its own end value.
     settling_threshold : float
         Relative band. [-]
     rise_limits : (float, float)
@@ -70,14 +72,20 @@ def step_info(
     settled = 0 if outside.size == 0 else outside[-1] + 1
     if settled < t.size:
         out["SettlingTime"] = float(t[settled])
-    dy = abs((sgn * y).max()) - abs(inf)
-    out["Overshoot"] = float(abs(100.0 * dy / inf)) if dy > 0 else 0.0
+    dy = float((sgn * y).max()) - abs(inf)  # beyond the final value, in its direction
+    out["Overshoot"] = float(100.0 * dy / abs(inf)) if dy > 0 else 0.0
     y_us = y[(sgn * y).argmin()]
     out["Undershoot"] = float(-100.0 * y_us / inf) if sgn * y_us < 0 else 0.0
     ip = int(np.abs(y).argmax())
     out["Peak"] = float(abs(y[ip]))
     out["PeakTime"] = float(t[ip])
     out["SteadyStateValue"] = inf
+    # settled by the horizon: inside the band over the last 10 % of the window at least
+    # (with final=None the last sample is always "inside"; a still-moving response is not)
+    tail = t >= t[0] + 0.9 * (t[-1] - t[0])
+    out["Settled"] = bool(
+        np.isfinite(out["SettlingTime"]) and np.all(np.abs(y[tail] / inf - 1) < settling_threshold)
+    ) and bool(outside.size == 0 or t[outside[-1]] < t[0] + 0.9 * (t[-1] - t[0]))
     return out
 
 

@@ -147,8 +147,11 @@ class ModalModel:
     def __init__(self, params: ArmParams, n_modes: int = 16, residual: bool = True) -> None:
         if not isinstance(params, ArmParams):
             raise ValueError("params must be an ArmParams")
-        if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 1:
-            raise ValueError(f"n_modes must be an integer >= 1 [-], got {n_modes!r}")
+        from . import _validate as check
+
+        # the symbolic model grows like n_modes^2; 2048 modes (a 4000-state model) is far
+        # beyond any converged use (N = 16 matches the low modes to 1e-11)
+        n_modes = check.integer("n_modes", n_modes, lo=1, hi=2048)
         self.params = params
         self.n_modes = int(n_modes)
         self.residual = bool(residual)

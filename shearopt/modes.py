@@ -68,8 +68,10 @@ def cantilever_roots(n_modes: int, payload_ratio: float = 0.0) -> FloatArray:
     >>> np.round(cantilever_roots(3), 8)
     array([1.87510407, 4.69409113, 7.85475744])
     """
-    if int(n_modes) != n_modes or n_modes < 1:
-        raise ValueError(f"n_modes must be an integer >= 1 [-], got {n_modes!r}")
+    from . import _validate as check
+
+    n_modes = check.integer("n_modes", n_modes, lo=1, hi=1_000_000)
+    payload_ratio = check.real("payload_ratio", payload_ratio, "-", lo=0.0)
     n = np.arange(1, int(n_modes) + 1, dtype=float)
     lo = (n - 1.0) * np.pi
     hi = n * np.pi

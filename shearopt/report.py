@@ -26,6 +26,8 @@ from .params import ArmParams, Gains
 
 __all__ = ["reproduce", "Section"]
 
+TITLE = "shearopt report: Luo, Kitamura and Guo, shear force feedback of flexible robot arms, reproduced"
+
 
 @dataclass
 class Section:
@@ -34,6 +36,14 @@ class Section:
     tables: list[tuple[list[str], list[list[str]]]] = field(default_factory=list)
     images: list[tuple[str, str]] = field(default_factory=list)  # (file name, caption)
     numbers: dict[str, Any] = field(default_factory=dict)
+
+
+def _settle(x: Any, fmt: str = ".3f") -> str:
+    """A settling time [s], or 'not settled' when the response did not settle within the
+    simulated horizon (inf)."""
+    if x is None or not np.isfinite(float(x)):
+        return "not settled within the horizon"
+    return format(float(x), fmt)
 
 
 def _f(x: Any, fmt: str = ".4g") -> str:
@@ -232,15 +242,17 @@ def section_sampled(out: Path, quick: bool) -> Section:
             row.append(
                 "unstable for all k" if sc.critical_gain is None else _f(sc.critical_gain, ".4f")
             )
-        rho = sampled_loop(p, n_modes=ns[-1]).spectral_radius(Gains.paper_set_point())
-        row.append(_f(rho, ".6f"))
+        from .design.metrics import radii
+
+        rho, rho_v = radii(sampled_loop(p, n_modes=ns[-1]), Gains.paper_set_point(), None)
+        row += [_f(rho, ".6f"), _f(rho_v, ".6f")]
         rows.append(row)
         s.numbers[f"{sensor}/{lag}/{zeta}"] = row[3:]
     s.tables.append(
         (
             ["sensor", "lag [ms]", "zeta"]
             + [f"k* N={n}" for n in ns]
-            + [f"rho at k=0.85, N={ns[-1]}"],
+            + [f"rho at k=0.85, N={ns[-1]} (all; the slow PI root)", "rho of the vibration modes"],
             rows,
         )
     )
@@ -290,9 +302,9 @@ def section_figures(out: Path, quick: bool) -> Section:
         rows.append(
             [
                 key,
-                _f(v["cart_settling_s"], ".3f"),
+                _settle(v["cart_settling_s"]),
                 _f(v["cart_overshoot_pct"], ".3f"),
-                _f(v["tip_settling_s"], ".3f"),
+                _settle(v["tip_settling_s"]),
                 _f(1e3 * v["residual_tip_vibration_max_m"], ".3f"),
                 _f(v["peak_voltage_V"], ".3f"),
             ]
@@ -341,7 +353,7 @@ def section_optimization(out: Path, quick: bool) -> Section:
         [
             "paper gains (step)",
             "0.850, 79.2, 0.50",
-            f"{paper['tip_settling_s']:.4f}",
+            _settle(paper["tip_settling_s"], ".4f"),
             f"{paper['tip_overshoot_pct']:.2f}",
             f"{paper['peak_voltage_V']:.2f}",
             "-",
@@ -362,10 +374,10 @@ def section_optimization(out: Path, quick: bool) -> Section:
             [
                 m,
                 f"{g.k:.3f}, {g.k1:.1f}, {g.k2:.2f}",
-                f"{d.nominal['tip_settling_s']:.4f}",
+                _settle(d.nominal["tip_settling_s"], ".4f"),
                 f"{d.nominal['tip_overshoot_pct']:.2f}",
                 f"{d.nominal['peak_voltage_V']:.2f}",
-                f"{fem['tip_settling_s']:.4f}",
+                _settle(fem["tip_settling_s"], ".4f"),
                 f"{d.certified} ({d.seconds:.1f} s)",
             ]
         )
@@ -523,7 +535,7 @@ SECTIONS: list[tuple[str, Callable[[Path, bool], Section]]] = [
 
 
 def _md(sections: list[Section], meta: dict[str, Any]) -> str:
-    lines = ["# shearopt report: Luo, Kitamura and Guo, shear force feedback, reproduced", ""]
+    lines = [f"# {TITLE}", ""]
     lines += [f"- {k}: {v}" for k, v in meta.items()]
     for s in sections:
         lines += ["", f"## {s.title}", ""]
@@ -546,7 +558,7 @@ def _html(sections: list[Section], meta: dict[str, Any], out: Path) -> str:
         "<style>body{font-family:sans-serif;max-width:1000px;margin:auto;padding:1em}"
         "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:2px 6px;"
         "font-size:0.9em}img{max-width:100%}figcaption{font-size:0.85em;color:#444}</style></head><body>",
-        "<h1>shearopt report: shear force feedback of flexible robot arms, reproduced</h1><ul>",
+        f"<h1>{e(TITLE)}</h1><ul>",
     ]
     parts += [f"<li><b>{e(str(k))}</b>: {e(str(v))}</li>" for k, v in meta.items()]
     parts.append("</ul>")

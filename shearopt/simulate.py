@@ -64,7 +64,10 @@ class Response:
             "tracking_cart": tracking_error(self.t, self.x, self.xd, after=0.0),
             "tracking_tip": tracking_error(self.t, self.tip, self.xd, after=0.0),
         }
-        if np.ptp(self.xd) == 0 and self.xd[-1] != 0:
+        # the reference's final value is the step's final value once the reference has
+        # come to rest (a set point, or a shaped/ramped move that has ended)
+        rest = self.t >= 0.9 * float(self.t[-1])
+        if np.ptp(self.xd[rest]) == 0 and self.xd[-1] != 0:
             out["cart"] = step_info(self.t, self.x, final=float(self.xd[-1]))
             out["tip"] = step_info(self.t, self.tip, final=float(self.xd[-1]))
         return out
@@ -125,12 +128,33 @@ class ResponseXY:
 
 
 def _check(t_final: float, sample_time: float | None, dt: float | None) -> None:
-    if isinstance(t_final, bool) or not np.isfinite(t_final) or t_final <= 0:
-        raise ValueError(f"t_final must be finite and > 0 [s], got {t_final!r}")
-    if sample_time is not None and (not np.isfinite(sample_time) or sample_time <= 0):
-        raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
-    if dt is not None and (not np.isfinite(dt) or dt <= 0):
-        raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
+    from . import _validate as check
+
+    t_final = check.real("t_final", t_final, "s", lo=0.0, lo_open=True)
+    if sample_time is not None:
+        sample_time = check.real("sample_time", sample_time, "s", lo=0.0, lo_open=True)
+        if sample_time > t_final:
+            raise ValueError(
+                f"sample_time ({sample_time:g} s) must not exceed t_final ({t_final:g} s)"
+            )
+    if dt is not None:
+        dt = check.real("dt", dt, "s", lo=0.0, lo_open=True)
+        if dt > t_final / 2:
+            raise ValueError(f"dt ({dt:g} s) must be at most t_final / 2 ({t_final / 2:g} s)")
+        if sample_time is not None and dt > sample_time:
+            raise ValueError(f"dt ({dt:g} s) must not exceed sample_time ({sample_time:g} s)")
+
+
+def _check_size(n_points: float, n_states: int) -> None:
+    """The memory the response needs (states and outputs at every point), against the
+    budget of :mod:`shearopt.resources`, before anything is allocated."""
+    from .resources import check_memory
+
+    check_memory(
+        8.0 * n_points * (2 * n_states + 16),
+        f"a response of {int(n_points)} time points",
+        "shorten t_final [s] or coarsen dt [s]",
+    )
 
 
 def simulate(
@@ -260,6 +284,14 @@ def _initial_kick(
     return z
 
 
+def _diverged(lin: Any, gains: Gains, t: float) -> None:
+    rate = float(np.max(np.linalg.eigvals(lin.A).real))
+    raise RuntimeError(
+        f"the continuous loop diverged by t = {t:.4g} s: it is unstable with these gains "
+        f"(spectral abscissa of the modal model {rate:.4g} 1/s; see shearopt.exact_spectrum)"
+    )
+
+
 def _continuous(
     params: ArmParams,
     gains: Gains,
@@ -270,8 +302,9 @@ def _continuous(
     residual: bool,
     model: ModalModel | None,
 ) -> Response:
-    m = model or ModalModel(params, n_modes, residual=residual)
     nt = int(round(t_final / dt)) + 1
+    _check_size(nt, 2 * n_modes + 6)
+    m = model or ModalModel(params, n_modes, residual=residual)
     t = np.linspace(0.0, t_final, nt)
     xd, xd_t, xd_tt = ref(t)
     u = np.stack([xd, xd_t, xd_tt], axis=1)
@@ -285,9 +318,14 @@ def _continuous(
         du = np.diff(u, axis=0)
         drive = u[:-1] @ g0.T + du @ g1.T
         zi = z0
-        for i in range(nt - 1):
-            zi = phi @ zi + drive[i]
-            z[i + 1] = zi
+        with np.errstate(over="ignore", invalid="ignore"):  # divergence is caught below
+            for i in range(nt - 1):
+                zi = phi @ zi + drive[i]
+                z[i + 1] = zi
+                if i % 256 == 255 and not np.all(np.abs(zi) < 1e100):
+                    _diverged(lin, gains, float(t[i + 1]))
+        if not np.all(np.isfinite(z[-1])) or not np.all(np.abs(z[-1]) < 1e100):
+            _diverged(lin, gains, t_final)
         y = z @ lin.C.T + u @ lin.D.T
         solver = "lti-foh"
     else:
@@ -352,6 +390,8 @@ def _sampled(
     plant: HeldPlant | None = None,
     shear_filter: Any = None,
 ) -> Response:
+    n_sub0 = max(1, int(round(T / (dt or T / 8))))
+    _check_size((t_final / T + 1) * n_sub0, 2 * n_modes + 8)
     hp = plant if plant is not None else held_plant(params, n_modes, residual, model)
     if shear_filter is None:
         fb, fa = (1.0, 0.0, 0.0), (1.0, 0.0, 0.0)

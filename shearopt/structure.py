@@ -22,11 +22,12 @@ from the open loop's block structure, never from a dense inverse:
 
 Both are O(number of modes) per evaluation and accurate where a dense
 eigensolver on matrices of norm 1e10-1e14 is not (the slow PI root), and both
-give the poles of the open loop, so the eigenvalues are the roots of the
-polynomial p(s) = prod (s - pole_i) D(s): the structured map kernel
-(:mod:`shearopt.maps.kernel`) finds them all at once by Aberth-Ehrlich
-iterations (D. A. Bini, L. Robol, "Solving secular and polynomial equations: a
-multiprecision algorithm", J. Comput. Appl. Math. 272, 2014).
+give the poles of the open loop, so the eigenvalues are the roots of
+p(s) = prod (s - pole_i) D(s). The map kernel (:mod:`shearopt.maps.kernel`)
+uses D to polish the dense eigenvalues (Newton on D_N) and to resolve them
+(Newton on D_2N, the drift ratio). Finding all roots from D alone, by
+Aberth-Ehrlich iterations (D. A. Bini, L. Robol, J. Comput. Appl. Math. 272,
+2014), is not implemented.
 """
 
 from __future__ import annotations

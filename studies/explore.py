@@ -17,6 +17,12 @@
 # the responses of the continuous and the 8 ms digital loop, and a map slice.
 # Units are SI; k multiplies the root shear w'''(t, 0) [1/m^2].
 
+# %% tags=["parameters"]
+# Parameters (papermill-style: edit here, or set SHEAROPT_QUICK=0 for the full settings)
+import os
+
+QUICK = os.environ.get("SHEAROPT_QUICK", "1") != "0"  # small settings (what the tests run)
+
 # %%
 import numpy as np
 
@@ -24,8 +30,6 @@ import shearopt as so
 from shearopt.maps import stability_map
 from shearopt.plotting import plot_map_slice, plot_responses
 from shearopt.simulate import simulate
-
-QUICK = True  # the test suite runs this notebook with small settings
 
 params = so.ArmParams.paper().replace(damping_ratio=0.01)
 gains = so.Gains(k=0.85, k1=79.2, k2=0.5)

@@ -67,14 +67,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, kw in runs.items():
         d = _design(cache, name.replace(" ", "_").replace("(", "").replace(")", ""), kw, ns.quick)
         if isinstance(d, str):
-            rows.append(f"| {name} | - | - | - | - | - | infeasible: {d} |")
+            rows.append(f"| {name} | - | - | - | - | - | - | infeasible: {d} |")
             continue
         designs[name] = d
         d.plot(out / f"design_{name.replace(' ', '_').replace('(', '').replace(')', '')}.png")
         w, nom = d.worst, d.nominal
         n_sc = len(d.metrics) + len(d.check_metrics) + len(d.validation_metrics)
+        fem = d.certificate["fem"][0].get("tip_settling_s", float("nan"))
         rows.append(
-            f"| {name} | {nom['tip_settling_s']:.4f} | {w['tip_settling_s']:.4f} | {n_sc} | "
+            f"| {name} | {nom['tip_settling_s']:.4f} | {fem:.4f} | {w['tip_settling_s']:.4f} | {n_sc} | "
             f"{w['tip_overshoot_pct']:.2f} | {w['peak_voltage_V']:.2f} | "
             f"certified: {d.certified}; {d.seconds:.1f} s |"
         )
@@ -97,9 +98,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     lines = [
         "# Motion design (studies/motion_design.py" + (" --quick" if ns.quick else "") + ")",
         "",
-        "| design | nominal tip settling [s] | worst tip settling [s] | scenarios checked | "
-        "worst tip overshoot [%] | worst peak V | notes |",
-        "|---|---|---|---|---|---|---|",
+        "| design | nominal tip settling [s] | in the FEM [s] | worst tip settling [s] | "
+        "scenarios checked | worst tip overshoot [%] | worst peak V | notes |",
+        "|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"Robust box: {BOX} (tradeoff: center, corners and {trade.attrs['samples'] - 9} random points).",
@@ -123,11 +124,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "Payload ratios where the spec still holds: " + band(pay, "payload_ratio"),
         "",
     ]
-    unstable = [
-        float(v) for v in freq["value"].values if not bool(freq["stable"].sel(value=v).all())
-    ]
-    if unstable:
-        lines.append(f"Frequency errors at which every design's loop is unstable: {unstable}")
+    for name in freq["design"].values:
+        bad = freq["value"].values[~freq["stable"].sel(design=name).values]
+        if bad.size:
+            lines.append(
+                f"- {name}: the loop is unstable at frequency errors "
+                + ", ".join(f"{v:+.3f}" for v in bad)
+            )
     (out / "motion_design.md").write_text("\n".join(lines) + "\n")
     summary = {
         "designs": {
@@ -135,6 +138,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "nominal": v.nominal,
                 "worst": v.worst,
                 "certified": v.certified,
+                "fem": v.certificate["fem"],
+                "scenarios_checked": v.certificate["scenarios_checked"],
                 "gains": v.gains.as_array(),
                 "seconds": v.seconds,
             }

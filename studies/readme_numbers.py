@@ -75,14 +75,15 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
         "- Motion design of the 0.1 m move, 8 ms loop, gauges, 1 % damping, |V| <= 10 V "
         "(2 % tip settling; design model N = 12, certified = LMI at N and 2N and the FEM loop):",
         "",
-        "  | design | tip settling [s] | certified | design time [s] |",
-        "  |---|---|---|---|",
-        f"  | paper gains, step | {opt['paper']['tip_settling_s']:.4f} | - | - |",
+        "  | design | tip settling [s] | in the FEM [s] | certified | design time [s] |",
+        "  |---|---|---|---|---|",
+        f"  | paper gains, step | {opt['paper']['tip_settling_s']:.4f} | - | - | - |",
     ]
     for name in ("gains", "zv", "zvd", "zvdd", "ei", "filter", "shaped"):
         if name in d:
             lines.append(
-                f"  | {name} | {d[name]['nominal']['tip_settling_s']:.4f} | {d[name]['certified']} | "
+                f"  | {name} | {d[name]['nominal']['tip_settling_s']:.4f} | "
+                f"{d[name]['fem'][0].get('tip_settling_s', float('nan')):.4f} | {d[name]['certified']} | "
                 f"{d[name]['seconds']:.1f} |"
             )
     robust = d.get("shaped (robust box)")

@@ -121,3 +121,22 @@ def test_out_that_is_a_file(tmp_path, capsys):
     )
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--out" in err
+
+
+def test_exact_map_command_and_negative_axis_values(tmp_path, capsys):
+    """--loop exact labels the regions of the exact boundary; an axis starting below zero
+    is a value, not an option (--k1 -50:400:6). Oracle: the exact boundary of this slice
+    is the line k1 = 0 (F(0) = c k1 / ...; tests/test_boundary_sampled.py), so the points
+    with k1 < 0 are unstable and those with k1 > 0 stable."""
+    from shearopt.cli import main
+
+    out = tmp_path / "m"
+    argv = ["map", "--loop", "exact", "--k", "0.2:2:5", "--k1", "-50:400:6", "--k2", "0.5"]
+    assert main(argv + ["--out", str(out), "--json", "--no-progress"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["points"] == 30 and summary["exponentially_stable"] == 25
+    assert (
+        main(["map", "--loop", "exact", "--k", "0.2:2:5", "--out", str(out), "--var", "zeta_min"])
+        == 2
+    )
+    assert "--var stable" in capsys.readouterr().err

@@ -25,9 +25,11 @@ def add(sub: Any) -> None:
     o.add_gains(p, sweep=True)
     p.add_argument(
         "--loop",
-        choices=("continuous", "sampled"),
+        choices=("continuous", "sampled", "exact"),
         default="continuous",
-        help="continuous law, or the digital loop at --sample-time",
+        help="continuous law (modal, N-checked), the digital loop at --sample-time, or "
+        "'exact': the untruncated PDE on a 2-D slice, by labelling the regions of its exact "
+        "boundary (verdict only; no modal damping)",
     )
     p.add_argument("--var", choices=VARS, default="decay_rate", help="variable drawn")
     o.add_modes(p)
@@ -52,6 +54,8 @@ def run(ns: argparse.Namespace) -> int:
 
         store_paths(ns.store)  # refuse a bad suffix before any work
     out = o.out_dir(ns.out)
+    if ns.loop == "exact":
+        return _exact(params, k, k1, k2, ns, out)
     ds = stability_map(
         params,
         k=k,
@@ -87,6 +91,57 @@ def run(ns: argparse.Namespace) -> int:
         print(
             f"{n_st} of {n} points exponentially stable ({n_conv} converged in N); wrote {nc}"
             + (f" and {png}" if png else "")
+        )
+    return 0
+
+
+def _exact(params: Any, k: Any, k1: Any, k2: Any, ns: argparse.Namespace, out: Any) -> int:
+    from ..maps.labelled import exact_stable_map
+    from ..plotting import plot_map_slice, save
+
+    if ns.var != "stable" and ns.var != "decay_rate":
+        raise ValueError("--loop exact gives the verdict only: use --var stable")
+    sizes = {n: np.size(v) for n, v in (("k", k), ("k1", k1), ("k2", k2))}
+    if sorted(sizes.values())[0] != 1 or sum(v > 1 for v in sizes.values()) != 2:
+        raise ValueError(
+            "--loop exact needs a 2-D slice: two of --k, --k1, --k2 as axes, one scalar"
+        )
+    vals = {
+        n: (v if sizes[n] > 1 else float(np.ravel(v)[0]))
+        for n, v in (("k", k), ("k1", k1), ("k2", k2))
+    }
+    ds = exact_stable_map(params, vals["k"], vals["k1"], vals["k2"])
+    nc = out / "map.nc"
+    ds.to_netcdf(nc)
+    x, y = list(ds.stable.dims)
+    png = out / "map.png"
+    shown = ds.assign(region_id=ds.region.astype(float))
+    save(
+        plot_map_slice(
+            shown,
+            x,
+            y,
+            var="region_id",
+            mark=Gains.paper_set_point(),
+            title="exponentially stable regions of the PDE (exact; colour: region)",
+        ),
+        png,
+    )
+    n_st, n = int(ds.stable.sum()), int(ds.stable.size)
+    summary = {
+        "points": n,
+        "exponentially_stable": n_st,
+        "regions": ds.attrs["regions"],
+        "exact_spectra": ds.attrs["exact_spectra"],
+        "netcdf": str(nc),
+        "png": str(png),
+    }
+    if ns.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(
+            f"{n_st} of {n} points exponentially stable (exact PDE, {ds.attrs['regions']} regions, "
+            f"{ds.attrs['exact_spectra']} exact spectra); wrote {nc} and {png}"
         )
     return 0
 

@@ -30,6 +30,11 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args: Any, **kw: Any) -> None:
         kw.setdefault("formatter_class", Formatter)
         super().__init__(*args, **kw)
+        # values that start with a minus sign and a digit are values, not options:
+        # '--k1 -50:400:50' and '--k -1e-3' (argparse alone accepts only '-5' and '-.5')
+        import re
+
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message: str) -> NoReturn:
         sys.stderr.write(f"shearopt: error: {message}\n")

@@ -240,7 +240,16 @@ def design_motion(
     n_ref = int(round(spec.t_final / T))
     reference = np.array([target])
     if method == "filter":
-        gains, filt = tune_filter(nominal, design_set, T, n_modes, target, spec, quick, seed, log)
+        # the filter search exploits the design model to the edge of the spec; a margin
+        # keeps the 2N model and the FEM inside it (measured: cart overshoot 0.4998 % in
+        # the design model, 0.5033 % in the FEM without it)
+        margin = dataclasses.replace(
+            spec,
+            tip_overshoot=0.9 * spec.tip_overshoot,
+            cart_overshoot=0.9 * spec.cart_overshoot,
+            voltage_limit=0.99 * spec.voltage_limit,
+        )
+        gains, filt = tune_filter(nominal, design_set, T, n_modes, target, margin, quick, seed, log)
     elif method == "shaped":
         ts = time.perf_counter()
         assert gains is not None

@@ -4,10 +4,12 @@ chunk's numerics (``kernel``), and the exact labelled maps of 2-D slices
 
 from .grid import stability_map
 from .kernel import REASONS, MapConfig, compute_chunk, map_point
+from .labelled import exact_stable_map
 from .store import MapStore, StoreError
 
 __all__ = [
     "stability_map",
+    "exact_stable_map",
     "map_point",
     "MapConfig",
     "compute_chunk",

@@ -4,10 +4,10 @@ the PDE's high-mode law, and the per-point verdict.
 Per point (gains g):
 
 1. all eigenvalues of the N-mode loop (dense ``eigvals`` of the batched
-   closed-loop matrices built from the gain polynomial, or the structured
-   Aberth kernel of :mod:`shearopt.maps.aberth`), polished by Newton steps on the
-   N-mode secular function D_N (:mod:`shearopt.structure`), which restores the
-   digits a dense solver loses on the slow PI root;
+   closed-loop matrices built from the gain polynomial, or roots supplied by the
+   caller), polished by Newton steps on the N-mode secular function D_N
+   (:mod:`shearopt.structure`), which restores the digits a dense solver loses on
+   the slow PI root;
 2. each is followed by Newton steps on the 2N-mode secular function D_2N: a value
    is *resolved* when it moves by less than ``drift_tol`` relative (the drift
    ratio of eigentools' CriticalFinder);

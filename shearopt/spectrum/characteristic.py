@@ -357,8 +357,9 @@ def characteristic_function(
     Examples
     --------
     >>> from shearopt import ArmParams, Gains
-    >>> f = characteristic_function(ArmParams.paper(), Gains.paper_set_point(), [1j, 86.66j])
-    >>> bool(abs(f[1]) < 1e-2 * abs(f[0]))
+    >>> s1 = -1.3746313001569215 + 86.65958456234982j  # the first vibration eigenvalue
+    >>> f = characteristic_function(ArmParams.paper(), Gains.paper_set_point(), [s1, s1 + 1j])
+    >>> bool(abs(f[0]) < 1e-9 * abs(f[1]))
     True
     """
     loop = Loop.of(params, gains)
