@@ -71,14 +71,18 @@ def _evaluate(d: MotionDesign, change: dict[str, float], t_final: float) -> dict
     after = out["t"] >= t_end
     defl = out["tip"][0, after] - out["x"][0, after]
     rho, _ = batch_radii(sampled_loop(p, d.sample_time, d.n_modes), g, f)
-    # an unstable loop (radius >= 1) has no settling, even before the simulation blows up
-    div = bool(out["diverged"][0]) or bool(rho[0] >= 1.0)
+    rho2, _ = batch_radii(sampled_loop(p, d.sample_time, 2 * d.n_modes), g, f)
+    # the verdict is the finer model's (2N modes): at 1 - 1e-7 the N-mode radius can sit on
+    # the wrong side of 1 (measured: e = -0.05, radius 1.0000001 at N = 12, 0.99982 at N = 24
+    # and in the FEM); an unstable loop has no settling, even before the simulation blows up
+    div = bool(out["diverged"][0]) or bool(rho2[0] >= 1.0)
     return {
         "tip_settling_s": float(np.inf if div else tip["settling_s"][0]),
         "residual_vibration_m": float(np.inf if div else np.abs(defl).max()),
         "tip_overshoot_pct": float(np.inf if div else tip["overshoot_pct"][0]),
         "peak_voltage_V": float(np.abs(out["voltage"][0]).max()),
-        "spectral_radius": float(rho[0]),
+        "spectral_radius": float(rho2[0]),
+        "resolved": float((rho[0] >= 1.0) == (rho2[0] >= 1.0)),
     }
 
 
@@ -106,8 +110,9 @@ def sensitivity(
     Returns
     -------
     xarray.Dataset with tip_settling_s [s], residual_vibration_m [m],
-    tip_overshoot_pct [%], peak_voltage_V [V], spectral_radius [-], stable and
-    meets_spec (bool). Unstable loops have infinite settling and residual vibration.
+    tip_overshoot_pct [%], peak_voltage_V [V], spectral_radius [-] (of the 2N-mode loop),
+    stable (2N modes), resolved (N and 2N modes agree on stability) and meets_spec
+    (bool). Unstable loops have infinite settling and residual vibration.
     """
     import xarray as xr
 
@@ -135,6 +140,7 @@ def sensitivity(
         "tip_overshoot_pct",
         "peak_voltage_V",
         "spectral_radius",
+        "resolved",
     )
     data = {k: np.zeros((len(names), vals.size)) for k in keys}
     for i, name in enumerate(names):
@@ -161,6 +167,7 @@ def sensitivity(
     vlim = np.array([ds[n].spec.voltage_limit for n in names])[:, None]
     over = np.array([100 * ds[n].spec.tip_overshoot for n in names])[:, None]
     out["stable"] = (("design", "value"), data["spectral_radius"] < 1.0)
+    out["resolved"] = (("design", "value"), data["resolved"] > 0.5)
     out["meets_spec"] = (
         ("design", "value"),
         np.isfinite(data["tip_settling_s"])
