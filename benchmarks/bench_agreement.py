@@ -1,0 +1,75 @@
+"""The randomized three-method agreement over the parameter space, at scale.
+
+    python benchmarks/bench_agreement.py [--cases 1000] [--seed 20261214] [--workers 2]
+
+Each case is a random loop (tests/agreement.py: other arms, both sensors, every drive and
+controller, payload 0-5, lag 0-10 ms, both exact damping models, gains of both signs over
+decades), compared by ``tests.agreement.compare``: exact spectrum against the independent
+Chebyshev collocation oracle, the modal model (N = 32) and, every third case, the FEM
+(64 elements). Prints the worst disagreement per method and field, the verdict
+disagreements, failures, and the wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def _one(args: tuple[int, int]) -> dict:
+    from tests.agreement import compare, random_case
+
+    seed, i = args
+    rng = np.random.default_rng([seed, i])
+    p, g = random_case(rng)
+    try:
+        r = compare(p, g, fem=(i % 3 == 0))
+    except Exception as exc:  # noqa: BLE001 - a failure is a result here
+        return {"i": i, "error": f"{type(exc).__name__}: {exc}"[:200]}
+    return {
+        "i": i,
+        "collocation": r.collocation,
+        "modal": r.modal,
+        "modal_missed": r.modal_missed,
+        "fem": r.fem,
+        "verdicts_agree": len(set(r.verdicts.values())) == 1,
+        "n_compared": r.n_compared,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--cases", type=int, default=1000)
+    ap.add_argument("--seed", type=int, default=20261214)
+    ap.add_argument("--workers", type=int, default=2)
+    ns = ap.parse_args(argv)
+    t = time.perf_counter()
+    with ProcessPoolExecutor(ns.workers) as ex:
+        rows = list(ex.map(_one, [(ns.seed, i) for i in range(ns.cases)], chunksize=4))
+    dt = time.perf_counter() - t
+    ok = [r for r in rows if "error" not in r]
+    bad = [r for r in rows if "error" in r]
+    print(f"{ns.cases} random loops in {dt:.0f} s on {ns.workers} workers")
+    for key, tol in (("collocation", 1e-8), ("modal", 1e-6), ("modal_missed", 1e-6), ("fem", 1e-6)):
+        v = np.array([r[key] for r in ok])
+        worst = ok[int(np.argmax(v))]["i"] if v.size else None
+        print(
+            f"  {key:13s} worst {v.max():.2e} (case {worst}), over tolerance {tol:g}: {(v > tol).sum()}"
+        )
+    print(f"  verdict disagreements: {sum(not r['verdicts_agree'] for r in ok)}")
+    print(
+        f"  failures: {len(bad)}" + "".join(f"\n    case {r['i']}: {r['error']}" for r in bad[:10])
+    )
+    return 0 if not bad else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
