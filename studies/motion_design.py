@@ -61,15 +61,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs: dict[str, dict[str, object]] = {m: {"method": m} for m in methods}
     if not ns.quick:
         runs["shaped (robust box)"] = {"method": "shaped", "scenarios": BOX}
-        runs["zv (robust gains)"] = {"method": "zv", "scenarios": BOX}
+        runs["zv (box, own gains)"] = {"method": "zv", "scenarios": BOX}
     designs: dict[str, MotionDesign] = {}
     rows = []
-    for name, kw in runs.items():
+    todo = list(runs.items())
+    while todo:
+        name, kw = todo.pop(0)
         d = _design(cache, name.replace(" ", "_").replace("(", "").replace(")", ""), kw, ns.quick)
         if isinstance(d, str):
             rows.append(f"| {name} | - | - | - | - | - | - | infeasible: {d} |")
             continue
         designs[name] = d
+        if name == "shaped (robust box)":
+            # the industry baseline on the same robust (stable everywhere) loop: shapers
+            # for its nominal first mode, gains fixed; the tradeoff below gives their worst case
+            todo[:0] = [
+                (f"{m} (robust gains)", {"method": m, "gains": d.gains})
+                for m in ("zv", "zvd", "ei")
+            ]
         d.plot(out / f"design_{name.replace(' ', '_').replace('(', '').replace(')', '')}.png")
         w, nom = d.worst, d.nominal
         n_sc = len(d.metrics) + len(d.check_metrics) + len(d.validation_metrics)

@@ -96,6 +96,17 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
             f"(certified: {robust['certified']}; {robust['seconds']:.0f} s). The nominal designs are "
             "unstable somewhere in that box.",
         ]
+        trade = {r["design"]: r for r in study["tradeoff"]}
+        shapers = {k: v for k, v in trade.items() if k.endswith("(robust gains)")}
+        if shapers and "shaped (robust box)" in trade:
+            best = min(shapers, key=lambda k: shapers[k]["worst_settling_s"])
+            w_best = shapers[best]["worst_settling_s"]
+            w_rob = trade["shaped (robust box)"]["worst_settling_s"]
+            lines.append(
+                f"- On the same robust gains, the best input shaper ({best}) settles in "
+                f"{w_best:.3f} s in the worst case of the box (center, corners and random points): "
+                f"the robust shaped reference is {w_best / w_rob:.1f}x faster there."
+            )
     robust_delay = [k for k, v in delay.items() if isinstance(v, dict) and v.get("robust")]
     fragile = [
         k for k, v in delay.items() if isinstance(v, dict) and "robust" in v and not v["robust"]

@@ -3,7 +3,7 @@
 Draws 2000 random gain points inside the bounds, for each lambda1 (computed and the
 paper's 246.74), and requires every one to be stable in the continuous modal model
 (N = 16, residual form). Also measures how conservative the bounds are: the share of
-points outside them that are stable anyway (printed, and asserted to be large, since
+points outside them that are stable anyway (asserted to be large, since
 the exact boundary k1 > c l k2 k / alpha is a quarter of (18)'s lower bound and (18)'s
 upper bound and (17) are not boundaries at all).
 
@@ -38,7 +38,7 @@ def _inside(params, lam1, n, rng):
 
 
 @pytest.mark.parametrize("which", ["computed", "quoted"])
-def test_points_inside_bounds_are_stable(which, capsys):
+def test_points_inside_bounds_are_stable(which):
     p = ArmParams.paper()
     lam1 = first_eigenvalue(p) if which == "computed" else PAPER_LAMBDA1
     rng = np.random.default_rng(17 if which == "computed" else 18)
@@ -58,12 +58,11 @@ def test_points_inside_bounds_are_stable(which, capsys):
     # Oracle: the exact boundary for k, k2 > 0 is the line k1 = c l k2 k / alpha (see
     # test_boundary_sampled), so the stable share outside is the share above that line.
     above = go[:, 1] > p.servo_gain * p.length * go[:, 2] * go[:, 0] / p.alpha
-    with capsys.disabled():
-        print(
-            f"\n[{which} lambda1={lam1:.2f}] {go.shape[0]} points outside (17)-(18): "
-            f"{100 * share:.1f} % stable anyway (above the exact line: {100 * above.mean():.1f} %)"
-        )
-    assert share > 0.25
+    # the share is reported by `shearopt reproduce` (bounds section), not printed here
+    assert share > 0.25, (
+        f"[{which} lambda1={lam1:.2f}] {go.shape[0]} points outside (17)-(18): "
+        f"{100 * share:.1f} % stable anyway (above the exact line: {100 * above.mean():.1f} %)"
+    )
     # The line is the rigid-beam limit; where the PI frequency sqrt(c k2) nears the first
     # mode it is not the boundary. Every disagreement must be settled in the map's favour
     # by the exact spectrum.
