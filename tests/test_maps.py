@@ -156,3 +156,22 @@ def test_dask_local_cluster(small_axes):
         ds = stability_map(p, executor=client.get_executor(), **kw)
     ser = stability_map(p, executor="serial", **kw)
     np.testing.assert_array_equal(ds.decay_rate.values, ser.decay_rate.values)
+
+
+def test_binned_tail_law_gives_the_same_map_as_per_point(monkeypatch):
+    """Many distinct shear gains: the tail law at bin edges (kernel._tails) must give the
+    bit-identical chunk that a per-point evaluation gives (it is used only where it cannot
+    decide the decay rate)."""
+    from shearopt.maps import kernel
+
+    rng = np.random.default_rng(3)
+    n = 2 * kernel.TAIL_BINS + 20
+    g = np.column_stack(
+        [10 ** rng.uniform(-2, 1, n), 10 ** rng.uniform(0, 3, n), rng.uniform(0, 5, n)]
+    )
+    cfg = kernel.MapConfig(ArmParams.paper(), 8, True, None, False)
+    binned = kernel.compute_chunk(cfg, g)
+    monkeypatch.setattr(kernel, "TAIL_BINS", 10**6)
+    per_point = kernel.compute_chunk(cfg, g)
+    for name, v in binned.items():
+        assert np.array_equal(v, per_point[name], equal_nan=v.dtype.kind == "f"), name

@@ -131,6 +131,50 @@ def prepare(cfg: MapConfig) -> _Prepared:
     return _Prepared(m0s, mgs, mqs, fn, fn2, float(om[0]), tail_rho)
 
 
+#: bins per decade of |k| for the tail law of many distinct shear gains (3.7 % apart)
+TAIL_BINS = 64
+
+
+def _tails(params: ArmParams, ks: NDArray[Any], n_from: int, rate: NDArray[Any]) -> NDArray[Any]:
+    """sup Re of the high modes at every shear gain in ``ks``. [s^-1]
+
+    With few distinct gains (a map axis), each is evaluated (cached). With many (random
+    points), the law is evaluated at the edges of bins 10^(1/64) apart in |k| (3.7 %),
+    and a point takes the larger edge value only where both edges lie more than 10 %
+    (and 1e-6 1/s) below the point's decisive resolved rate ``rate``: there the tail
+    cannot decide the decay rate, assuming it varies monotonically across one bin.
+    Every other point gets its own exact evaluation."""
+    ks = np.asarray(ks, dtype=float)
+    uniq = np.unique(ks)
+    if uniq.size <= 2 * TAIL_BINS:
+        vals = {float(k): _tail_sup(params, float(k), n_from) for k in uniq}
+        return np.array([vals[float(k)] for k in ks])
+    out = np.full(ks.size, np.nan)
+    with np.errstate(divide="ignore"):
+        lk = np.log10(np.abs(ks))
+    ok = np.isfinite(lk) & (ks != 0)
+    lo_i = np.floor(np.where(ok, lk, 0.0) * TAIL_BINS).astype(np.int64)
+    sign = np.sign(ks)
+    edge: dict[tuple[float, int], float] = {}
+
+    def at(sg: float, i: int) -> float:
+        key = (sg, i)
+        if key not in edge:
+            edge[key] = _tail_sup(params, sg * 10.0 ** (i / TAIL_BINS), n_from)
+        return edge[key]
+
+    for j in np.flatnonzero(ok & np.isfinite(rate)):
+        a, b = at(float(sign[j]), int(lo_i[j])), at(float(sign[j]), int(lo_i[j]) + 1)
+        hi = max(a, b)
+        margin = max(0.1 * abs(rate[j]), 1e-6)
+        if np.isfinite(hi) and hi < rate[j] - margin:
+            out[j] = hi
+    rest = np.flatnonzero(np.isnan(out))
+    for j in rest:
+        out[j] = _tail_sup(params, float(ks[j]), n_from)
+    return out
+
+
 @lru_cache(maxsize=4096)
 def _tail_sup(params: ArmParams, k: float, n_from: int) -> float:
     """sup Re of the PDE's high modes beyond n_from at shear gain k. [s^-1]"""
@@ -223,7 +267,7 @@ def compute_chunk(
         tail = np.full(v.shape[0], math.log(pr.tail_rho) / float(cfg.sample_time or 1.0))
     else:
         n_from = max(3, cfg.n_modes // 2)
-        tail = np.array([_tail_sup(cfg.params, float(k), n_from) for k in g[:, 0]])
+        tail = _tails(cfg.params, g[:, 0], n_from, np.where(any_res, rate, np.nan))
     with np.errstate(invalid="ignore"):
         sup = np.fmax(np.where(any_res, rate, np.nan), tail)
     decay = -sup
