@@ -475,7 +475,7 @@ def section_delay(out: Path, quick: bool) -> Section:
         "Optim. 34(2), 1996; Datko, Lagnese and Polis 1986 for boundary-damped beams). Root tracking "
         "as tau_d -> 0 confirms each verdict in tests/test_delay.py."
     )
-    n = 5 if quick else 16
+    n = 5 if quick else 10
     q = base.replace(kelvin_voigt=1e-4)
     dm = delay_margin_map(q, np.linspace(0.05, 2.0, n), np.linspace(10.0, 200.0, n), 0.5)
     shown = dm.assign(delay_margin_ms=1e3 * dm["delay_margin"], stable=dm["delay_margin"] > 0)
