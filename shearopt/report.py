@@ -478,11 +478,16 @@ def section_delay(out: Path, quick: bool) -> Section:
     n = 5 if quick else 10
     q = base.replace(kelvin_voigt=1e-4)
     dm = delay_margin_map(q, np.linspace(0.05, 2.0, n), np.linspace(10.0, 200.0, n), 0.5)
-    shown = dm.assign(delay_margin_ms=1e3 * dm["delay_margin"], stable=dm["delay_margin"] > 0)
-    shown["delay_margin_ms"].attrs["units"] = "ms"
+    with np.errstate(divide="ignore"):
+        shown = dm.assign(
+            log10_delay_margin=np.log10(1e3 * dm["delay_margin"]), stable=dm["delay_margin"] > 0
+        )
+    shown["log10_delay_margin"].attrs["units"] = "log10 ms"
+    for name, unit in (("k", "V m^2"), ("k1", "V/m"), ("k2", "V/(m s)")):
+        shown[name].attrs["units"] = unit
     fig = plot_map_slice(
         shown,
-        var="delay_margin_ms",
+        var="log10_delay_margin",
         mark=g,
         title="delay margin, Kelvin-Voigt eta = 1e-4 s, k2 = 0.5 (grey: tau* = 0)",
     )
@@ -490,7 +495,7 @@ def section_delay(out: Path, quick: bool) -> Section:
     s.images.append(
         (
             "delay_margin.png",
-            "Delay margin tau* [ms] over (k, k1) at k2 = 0.5, Kelvin-Voigt eta = 1e-4 s.",
+            "Delay margin tau* (log10 of ms) over (k, k1) at k2 = 0.5, Kelvin-Voigt eta = 1e-4 s.",
         )
     )
     s.numbers["delay_margin_ms"] = {

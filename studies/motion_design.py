@@ -155,6 +155,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k, v in designs.items()
         },
         "tradeoff": trade.to_dataframe().reset_index().to_dict(orient="records"),
+        "unstable_frequency_errors": {
+            str(n): [float(v) for v in freq["value"].values[~freq["stable"].sel(design=n).values]]
+            for n in freq["design"].values
+        },
+        "unresolved_sensitivity_points": int((~freq["resolved"]).sum()),
     }
     (out / "motion_design.json").write_text(json.dumps(summary, indent=1, default=str))
     print("\n".join(lines))

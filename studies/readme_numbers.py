@@ -111,9 +111,19 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
     fragile = [
         k for k, v in delay.items() if isinstance(v, dict) and "robust" in v and not v["robust"]
     ]
+    unst = study.get("unstable_frequency_errors", {})
+    for name in ("gains", "filter", "shaped (robust box)"):
+        if name in unst:
+            v = unst[name]
+            lines.append(
+                f"- First-mode frequency error (stiffness x (1+e)^2, 41 points from -50 % to +50 %, "
+                f"2N-mode verdict), {name}: unstable at {len(v)} of 41"
+                + (f", nearest to nominal at e = {min(v, key=abs):+.3f}" if v else "")
+                + "."
+            )
     lines += [
         f"- Small input delays (paper's gains): destroyed by arbitrarily small delays: "
-        f"{', '.join(fragile)}; tolerated: {', '.join(robust_delay)}.",
+        f"{'; '.join(fragile)}. Tolerated: {'; '.join(robust_delay)}.",
     ]
     if tests:
         _, t_tests = _timed(
