@@ -76,6 +76,40 @@ def test_reproduce_quick(tmp_path):
     nums = json.loads((tmp_path / "numbers.json").read_text())
     spec = [v for k, v in nums.items() if k.startswith("Closed-loop spectrum")][0]
     assert spec["order_k0.85"]["residual"] > 7
+    _check_in_browser(tmp_path / "index.html", html.count("<img"))
+
+
+CHROMIUM = "/usr/bin/chromium"
+
+
+def _check_in_browser(page, n_images):
+    """Render index.html in headless Chromium (Debian's package, driven by playwright):
+    every image decoded (complete, natural width > 0), no console or page errors, and a
+    full-page screenshot written beside it."""
+    import os
+
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(f"no {CHROMIUM}: install Debian's chromium package to render the report")
+    pw = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
+    with pw.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        try:
+            tab = browser.new_page()
+            errors = []
+            tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            tab.on("pageerror", lambda e: errors.append(str(e)))
+            tab.goto(page.resolve().as_uri())
+            tab.wait_for_load_state("load")
+            imgs = tab.eval_on_selector_all(
+                "img", "els => els.map(e => [e.complete, e.naturalWidth])"
+            )
+            tab.screenshot(path=str(page.with_name("index.png")), full_page=True)
+        finally:
+            browser.close()
+    assert len(imgs) == n_images >= 7
+    assert all(done and width > 0 for done, width in imgs), imgs
+    assert errors == []
+    assert page.with_name("index.png").stat().st_size > 50_000
 
 
 def test_explore_notebook_executes(tmp_path):
