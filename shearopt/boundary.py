@@ -130,17 +130,7 @@ def stability_boundary(
             ]
         )
     )
-    pc = _pieces(params, 1j * om)
-    rhs = -(pc["0"] + fval * pc[fname])
-    fa, fb = pc[axes[0]], pc[axes[1]]
-    det = fa.real * fb.imag - fb.real * fa.imag
-    scale = np.abs(fa) * np.abs(fb)
-    ok = np.abs(det) > 1e-10 * np.where(scale == 0, 1.0, scale)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        a = (rhs.real * fb.imag - fb.real * rhs.imag) / det
-        b = (fa.real * rhs.imag - rhs.real * fa.imag) / det
-    a = np.where(ok, a, np.nan)
-    b = np.where(ok, b, np.nan)
+    a, b, det, ok, fa, fb, rhs = crossing_points(params, fname, fval, axes, om)
     general = _degenerate_lines(params, fname, fval, axes, om, ok, fa, fb, rhs)
     lines: list[tuple[str, float]] = []
     if "k" in axes:
@@ -154,6 +144,24 @@ def stability_boundary(
         if abs(coeff[name]) > 0 and abs(coeff[other]) <= 1e-12 * abs(coeff[name]):
             lines.append((name, -const / coeff[name]))
     return Boundary((axes[0], axes[1]), {fname: float(fval)}, om, a, b, lines, general)
+
+
+def crossing_points(
+    params: ArmParams, fname: str, fval: float, axes: tuple[str, str], om: NDArray[Any]
+) -> tuple[NDArray[Any], ...]:
+    """Solve Re F = Im F = 0 at s = i om for the two free gains: (a, b) [gain units]
+    (NaN where the 2 x 2 system is singular), its determinant det, the mask ok of the
+    regular frequencies, and the pieces fa, fb, rhs of the system."""
+    pc = _pieces(params, 1j * om)
+    rhs = -(pc["0"] + fval * pc[fname])
+    fa, fb = pc[axes[0]], pc[axes[1]]
+    det = fa.real * fb.imag - fb.real * fa.imag
+    scale = np.abs(fa) * np.abs(fb)
+    ok = np.abs(det) > 1e-10 * np.where(scale == 0, 1.0, scale)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a = (rhs.real * fb.imag - fb.real * rhs.imag) / det
+        b = (fa.real * rhs.imag - rhs.real * fa.imag) / det
+    return np.where(ok, a, np.nan), np.where(ok, b, np.nan), det, ok, fa, fb, rhs
 
 
 def _direction(fa: NDArray[Any], fb: NDArray[Any]) -> NDArray[Any]:

@@ -45,19 +45,11 @@ _UNITS = {"k": "V m^2", "k1": "V m^-1", "k2": "V m^-1 s^-1"}
 def _solve(
     params: ArmParams, fname: str, fval: float, axes: tuple[str, str], om: Array
 ) -> tuple[Array, Array, Array]:
-    """Boundary points (a, b) and the 2 x 2 determinant at the frequencies om."""
-    from ..boundary import _pieces
+    """Boundary points (a, b) and the 2 x 2 determinant (NaN where singular) at om."""
+    from ..boundary import crossing_points
 
-    pc = _pieces(params, 1j * om)
-    rhs = -(pc["0"] + fval * pc[fname])
-    fa, fb = pc[axes[0]], pc[axes[1]]
-    det = fa.real * fb.imag - fb.real * fa.imag
-    scale = np.abs(fa) * np.abs(fb)
-    ok = np.abs(det) > 1e-10 * np.where(scale == 0, 1.0, scale)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        a = (rhs.real * fb.imag - fb.real * rhs.imag) / det
-        b = (fa.real * rhs.imag - rhs.real * fa.imag) / det
-    return np.where(ok, a, np.nan), np.where(ok, b, np.nan), np.where(ok, det, np.nan)
+    a, b, det, ok, *_ = crossing_points(params, fname, fval, axes, om)
+    return a, b, np.where(ok, det, np.nan)
 
 
 def _index_coords(v: Array, axis: Array) -> Array:
