@@ -133,7 +133,8 @@ def _traces(
 
     plt = _plt()
     runs = {cfg.name: runs_fn(cfg) for cfg in (EXPERIMENT, IDEAL)}
-    fig, axes = plt.subplots(1, 2, figsize=(10.0, 5.0))
+    # both panels on the same limits, one legend below them, a two-line title
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 5.6), sharex=True, sharey=True)
     nums: dict[str, Any] = {}
     for ax, key, letter in zip(axes, panels, "ab"):
         for cfg, style, lw, color in ((IDEAL, "-", 0.7, "0.6"), (EXPERIMENT, "-", 1.2, "tab:blue")):
@@ -158,9 +159,16 @@ def _traces(
         )
         ax.set_xlabel("X [mm]")
         ax.set_ylabel("Y [mm]")
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_aspect("equal", adjustable="box")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+    lim = max(max(abs(v) for v in ax.get_xlim() + ax.get_ylim()) for ax in axes)
+    for ax in axes:
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+    # one legend for both panels, below them (it covers no trace)
+    axes[0].legend(
+        loc="upper center", bbox_to_anchor=(1.1, -0.12), ncol=3, fontsize=8, frameon=False
+    )
     for cfg in (EXPERIMENT, IDEAL):
         for key in ("shear", "pi"):
             r = runs[cfg.name][key]
@@ -173,6 +181,7 @@ def _traces(
                 ),
             }
     fig.suptitle(title + f"\nexperiment model: {EXPERIMENT.description}", fontsize=9)
+    fig.subplots_adjust(top=0.86, wspace=0.18)
     save(fig, out / f"{name}.png")
     return nums
 
