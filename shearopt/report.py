@@ -473,7 +473,8 @@ def section_delay(out: Path, quick: bool) -> Section:
         "Criterion: a stable loop keeps its stability under every small enough input delay iff "
         "the high-frequency loop gain stays below 1 (Logemann, Rebarber and Weiss, SIAM J. Control "
         "Optim. 34(2), 1996; Datko, Lagnese and Polis 1986 for boundary-damped beams). Root tracking "
-        "as tau_d -> 0 confirms each verdict in tests/test_delay.py."
+        "as tau_d -> 0 confirms each verdict in tests/test_delay.py; the root paths are drawn by "
+        "studies/small_delay.py."
     )
     n = 5 if quick else 10
     q = base.replace(kelvin_voigt=1e-4)
