@@ -61,10 +61,13 @@ def main(argv: list[str] | None = None) -> int:
     for key, tol in (("collocation", 1e-8), ("modal", 1e-6), ("modal_missed", 1e-6), ("fem", 1e-6)):
         v = np.array([r[key] for r in ok])
         worst = ok[int(np.argmax(v))]["i"] if v.size else None
+        over = [r["i"] for r in ok if r[key] > tol]
         print(
-            f"  {key:13s} worst {v.max():.2e} (case {worst}), over tolerance {tol:g}: {(v > tol).sum()}"
+            f"  {key:13s} worst {v.max():.2e} (case {worst}), over tolerance {tol:g}: {len(over)}"
+            + (f" (cases {over})" if over else "")
         )
-    print(f"  verdict disagreements: {sum(not r['verdicts_agree'] for r in ok)}")
+    dis = [r["i"] for r in ok if not r["verdicts_agree"]]
+    print(f"  verdict disagreements: {len(dis)}" + (f" (cases {dis})" if dis else ""))
     print(
         f"  failures: {len(bad)}" + "".join(f"\n    case {r['i']}: {r['error']}" for r in bad[:10])
     )
