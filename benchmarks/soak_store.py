@@ -83,6 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         t_ref = time.perf_counter() - t
         log = []
         leaked: list[int] = []
+        gone_after: list[float] = []
         for kill in range(ns.kills + 1):
             before = _done(soak)
             proc = subprocess.Popen(
@@ -93,9 +94,10 @@ def main(argv: list[str] | None = None) -> int:
                 if proc.poll() is None:
                     (os.killpg if ns.kill_group else os.kill)(proc.pid, signal.SIGKILL)
                 proc.wait()
-                deadline = time.time() + 10.0
-                while _session(proc.pid) and time.time() < deadline:
-                    time.sleep(0.2)  # the workers' parent-death watchdog polls
+                t_kill = time.time()
+                while _session(proc.pid) and time.time() < t_kill + 10.0:
+                    time.sleep(0.05)  # the workers' parent-death watchdog polls
+                gone_after.append(time.time() - t_kill)
                 leaked += _session(proc.pid)
             else:
                 proc.wait()
@@ -117,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  run {kill + 1}: chunks done {before} -> {after}, {what}")
     print(
         f"  {ns.kills} SIGKILLs to the {'process group' if ns.kill_group else 'parent only'}; "
-        f"{n_chunks} chunks; processes alive 10 s after a kill: {len(leaked)}"
+        f"{n_chunks} chunks; processes alive 10 s after a kill: {len(leaked)}; the killed "
+        f"session was empty after at most {max(gone_after, default=0.0):.2f} s"
     )
     print(f"  bit-identical to the uninterrupted run: {all(same.values())} {same}")
     return 0 if all(same.values()) and not leaked else 1
