@@ -524,6 +524,23 @@ class FEMModel:
         )
 
 
+def _output_rows(
+    sens: dict[str, Any], key: str, iw: Any, nz: int, n: int
+) -> tuple[dict[str, NDArray[Any]], tuple[str, ...]]:
+    """Output rows of a held FEM plant (deflection, shear as the sensor sees it, root
+    strain, tip = x + deflection) and its state names before the filter and hold states."""
+    cout = {}
+    for name, k in (("deflection", "tip"), ("shear", key), ("root_strain", "strain")):
+        r = np.zeros(nz)
+        r[iw] = sens[k][0]
+        cout[name] = r
+    tip = cout["deflection"].copy()
+    tip[0] = 1.0
+    cout["tip"] = tip
+    names = ("x", "I", "v", *[f"eta{i + 1}" for i in range(n)], *[f"deta{i + 1}" for i in range(n)])
+    return cout, names
+
+
 def fem_held_plant(fem: FEMModel) -> Any:
     """The FEM arm as a sampled-data plant. Ideal velocity servo: as below; a lagged
     velocity drive or a torque drive: :func:`_fem_held_plant_drive`.
@@ -574,15 +591,7 @@ def fem_held_plant(fem: FEMModel) -> Any:
         Cy[2, -1] = gam
     else:
         Cy[2, 2] = gam * d
-    cout = {}
-    for name, k in (("deflection", "tip"), ("shear", key), ("root_strain", "strain")):
-        r = np.zeros(nz)
-        r[iw] = sens[k][0]
-        cout[name] = r
-    tip = cout["deflection"].copy()
-    tip[0] = 1.0
-    cout["tip"] = tip
-    names = ("x", "I", "v", *[f"eta{i + 1}" for i in range(n)], *[f"deta{i + 1}" for i in range(n)])
+    cout, names = _output_rows(sens, key, iw, nz, n)
     if filt:
         names = (*names, "z")
     return HeldPlant(F, H, J, Jv, Cy, cout, names, p.servo_gain, True)
@@ -638,14 +647,6 @@ def _fem_held_plant_drive(fem: FEMModel) -> Any:
     J[iu, iu] = 0.0
     Jv = np.zeros(nz)
     Jv[iu] = 1.0
-    cout = {}
-    for name, k in (("deflection", "tip"), ("shear", key), ("root_strain", "strain")):
-        r = np.zeros(nz)
-        r[iw] = sens[k][0]
-        cout[name] = r
-    tip = cout["deflection"].copy()
-    tip[0] = 1.0
-    cout["tip"] = tip
-    names = ("x", "I", "v", *[f"eta{i + 1}" for i in range(n)], *[f"deta{i + 1}" for i in range(n)])
+    cout, names = _output_rows(sens, key, iw, nz, n)
     names = (*names, *(("z",) if filt else ()), "u")
     return HeldPlant(F, np.zeros(nz), J, Jv, Cy, cout, names, c, False)
