@@ -7,7 +7,8 @@ controller, payload 0-5, lag 0-10 ms, both exact damping models, gains of both s
 decades), compared by ``tests.agreement.compare``: exact spectrum against the independent
 Chebyshev collocation oracle, the modal model (N = 32) and, every third case, the FEM
 (64 elements). Prints the worst disagreement per method and field, the verdict
-disagreements, failures, and the wall time.
+disagreements (decided verdicts that differ from the exact one), the undecided verdicts,
+failures, and the wall time.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ def _one(args: tuple[int, int]) -> dict:
         "modal": r.modal,
         "modal_missed": r.modal_missed,
         "fem": r.fem,
-        "verdicts_agree": len(set(r.verdicts.values())) == 1,
+        "verdicts_agree": r.verdicts_agree,
+        "undecided": r.undecided,
         "n_compared": r.n_compared,
     }
 
@@ -68,9 +70,12 @@ def main(argv: list[str] | None = None) -> int:
         )
     dis = [r["i"] for r in ok if not r["verdicts_agree"]]
     print(f"  verdict disagreements: {len(dis)}" + (f" (cases {dis})" if dis else ""))
+    und = [(r["i"], m) for r in ok for m in r["undecided"]]
     print(
-        f"  failures: {len(bad)}" + "".join(f"\n    case {r['i']}: {r['error']}" for r in bad[:10])
+        f"  undecided verdicts (an unconfirmed value could decide them): {len(und)}"
+        + (f" ({', '.join(f'case {i} {m}' for i, m in und)})" if und else "")
     )
+    print(f"  failures: {len(bad)}" + "".join(f"\n    case {r['i']}: {r['error']}" for r in bad))
     return 0 if not bad else 1
 
 

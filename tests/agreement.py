@@ -18,6 +18,7 @@ import numpy as np
 
 from shearopt import ArmParams, Gains, ModalModel, exact_spectrum
 from shearopt.fem import FEMModel
+from shearopt.spectrum.exact import far_field
 
 from .oracle.collocation import collocation_spectrum
 
@@ -80,6 +81,19 @@ class Agreement:
     verdicts: dict[str, str] = field(default_factory=dict)
     n_compared: int = 0
 
+    @property
+    def undecided(self) -> list[str]:
+        """Methods whose verdict is 'undecided' (an unconfirmed value could decide it:
+        an honest non-answer, not a wrong verdict)."""
+        return [m for m, v in self.verdicts.items() if v == "undecided"]
+
+    @property
+    def verdicts_agree(self) -> bool:
+        """The exact verdict is decided and every decided verdict equals it."""
+        ex = self.verdicts.get("exact")
+        decided = {v for v in self.verdicts.values() if v != "undecided"}
+        return ex not in (None, "undecided") and decided == {ex}
+
 
 def _dist(a: np.ndarray, b: np.ndarray, floor: float) -> float:
     """max over a of min |a - b| / max(|a|, floor) (0 if a is empty, inf if b is)."""
@@ -95,9 +109,15 @@ def compare(p: ArmParams, g: Gains, fem: bool = True) -> Agreement:
     """Exact vs collocation vs modal (N = 32) vs FEM (64 elements) on one loop."""
     om0 = math.sqrt(p.alpha) / p.length**2
     omega_max = 1.2 * om0 * (4.5 * math.pi) ** 2  # about five modes
-    ex = exact_spectrum(p, g, omega_max=omega_max)
     # collocation at 40 points resolves |s| up to about 500 omega0
     radius = min(omega_max, 400.0 * om0)
+    real_min = None
+    if p.kelvin_voigt > 0:
+        # The default window stops right of the accumulation point -1/eta; the roots
+        # left of it (complex pairs and the real chains) are compared too, in a window
+        # reaching the far-field radius minus a disc around -1/eta.
+        real_min = -far_field(p, g, omega_max).radius
+    ex = exact_spectrum(p, g, omega_max=omega_max, real_min=real_min)
 
     def window(v: np.ndarray, r: float) -> np.ndarray:
         keep = np.abs(v) <= r

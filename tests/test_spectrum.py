@@ -255,3 +255,64 @@ def test_spectrum_export_and_verdicts():
 def test_bad_input(call, word):
     with pytest.raises(ValueError, match=word):
         call()
+
+
+@pytest.mark.parametrize("bench_case", [165, 865])
+def test_kelvin_voigt_real_chains_equal_brute_force_scan(bench_case):
+    """Kelvin-Voigt damping with a window reaching past -1/eta: the real roots of the
+    window (two chains left of -1/eta, s1 ~ -eta omega_n^2 to -infinity and s2
+    accumulating at -1/eta, outside the excluded disc) are exactly the sign changes of
+    F in a dense scan (log-spaced in the distance to -1/eta on the left, log-spaced
+    from 0 on the right). Random loops of benchmarks/bench_agreement.py (seed
+    20261214) that refused before the chains were seeded (count 199 vs 181 found)."""
+    from shearopt.spectrum.exact import far_field
+
+    from .agreement import random_case
+
+    p, g = random_case(np.random.default_rng([20261214, bench_case]))
+    omega_max = 1.2 * math.sqrt(p.alpha) / p.length**2 * (4.5 * math.pi) ** 2
+    R = far_field(p, g, omega_max).radius
+    sp = exact_spectrum(p, g, omega_max=omega_max, real_min=-R)
+    assert sp.counted == len(sp)
+    loop = Loop.of(p, g)
+    acc, (_, rad) = -1.0 / p.kelvin_voigt, sp.info["excluded_disc"]
+    left = acc - np.geomspace(rad, R + acc, 400_000)[::-1]  # -R .. acc - rad
+    mid = np.linspace(acc + rad, -1e-7, 400_000)  # right of the disc: nothing real near acc
+    right = np.geomspace(1e-7, sp.region[1], 100_000)
+    brackets = []
+    for x in (left, mid, right):
+        gx, _ = F_scaled(loop, x.astype(complex))
+        f = np.sign(gx.real)
+        idx = np.flatnonzero((f[1:] != f[:-1]) & (f[1:] != 0) & (f[:-1] != 0))
+        brackets += list(zip(x[idx], x[idx + 1]))
+    real = sp.real()
+    real = real[real != 0]
+    assert len(brackets) == real.size, (len(brackets), real.size)
+    # every sign change brackets exactly one reported root
+    for a, b in brackets:
+        inside = (real >= a - 1e-9 * abs(a)) & (real <= b + 1e-9 * abs(b))
+        assert inside.sum() == 1, (a, b, real[inside])
+
+
+def test_doubtful_values_make_the_verdict_undecided():
+    """An unconfirmed value that would change the verdict is neither trusted nor
+    ignored: inside the band the discretization answers for, it makes the verdict
+    'undecided'; beyond the band the tail law of the PDE answers, so a top mesh pair
+    at Re ~ 1e-10, |s| ~ 6e6 (the FEM's, spurious) or the delay generator's spurious
+    pair at Re +228, |s| ~ 3.1e5 (tests/test_delay.py's case) does not."""
+    from shearopt import Spectrum
+
+    ok = np.array([-0.0063 + 0j, -1.37 + 86.7j, -1.37 - 86.7j])
+
+    def sp(extra, band=1e4):
+        v = np.concatenate([ok, np.array(extra, complex)])
+        res = np.r_[np.ones(ok.size, bool), np.zeros(len(extra), bool)]
+        return Spectrum(v, res, "fem", np.zeros(v.size), band=band)
+
+    assert sp([]).verdict == "exponentially stable"
+    assert sp([1.5e-10 + 6.05e6j, 1.5e-10 - 6.05e6j]).verdict == "exponentially stable"
+    assert sp([0.885 + 1855j, 0.885 - 1855j]).verdict == "undecided"  # bench case 987's FEM
+    assert not sp([0.885 + 1855j]).exponentially_stable
+    assert sp([-0.5 + 1855j]).verdict == "exponentially stable"  # would not change it
+    assert sp([228.0 + 3.1e5j, 228.0 - 3.1e5j]).verdict == "exponentially stable"
+    assert sp([0.885 + 1855j], band=None).verdict == "undecided"

@@ -167,6 +167,7 @@ def discrete_spectrum(
     resolved = d <= drift_tol * scale
     unc = np.maximum(d, np.where(np.isfinite(step_v), step_v, np.inf))
     v, resolved, unc = _sort(v, resolved, unc)
+    band = _band(tail, v)
     return Spectrum(
         v,
         resolved,
@@ -177,4 +178,15 @@ def discrete_spectrum(
         None,
         DEFAULT_TOLERANCE,
         {"drift_tol": drift_tol, "slow_radius": slow_radius, **(info or {})},
+        band,
     )
+
+
+def _band(tail: Tail | None, values: NDArray[Any]) -> float | None:
+    """|s| up to which the discretization answers for the spectrum: below the first
+    mode of the tail law (which covers the rest); None (everything) without a tail."""
+    if tail is None or not tail.samples.get("re"):
+        return None
+    z = np.asarray(tail.samples["re"]) + 1j * np.asarray(tail.samples["im"])
+    z = z[np.isfinite(z)]
+    return float(np.min(np.abs(z))) if z.size else None

@@ -15,10 +15,14 @@ Completeness, without a guessed window:
    0.1 % right of -1/eta (with an explicit real_min further left, a small disc around
    -1/eta is excluded instead).
 2. The zeros inside the rectangle [re_min, re_max] x [-omega_max, omega_max] (minus
-   the disc) are counted by the argument principle on its boundary (adaptive
-   sampling until every phase increment is below 0.6 rad).
+   the disc) are counted by the argument principle on its boundary (sampled so that
+   beta(s) l moves by at most 0.25 between samples, then adaptively until every
+   phase increment is below 0.6 rad, and checked on a grid with every interval
+   halved).
 3. Starting points (the modal model, the chain of high modes, a sign-change scan
-   of F along the real axis over the whole window) are refined by Newton steps
+   of F along the real axis over the whole window and, with Kelvin-Voigt damping
+   and a window reaching past -1/eta, the two real chains there) are refined by
+   Newton steps
    on F to ``rtol``; if fewer zeros are found than counted, the rectangle is
    subdivided and each box counted again, until every missing zero is isolated
    and refined. The count and the zeros found must agree, else RuntimeError.
@@ -96,12 +100,58 @@ def _newton(
 
 
 # ------------------------------------------------------------------ argument principle
+#: Largest change of beta l (any fourth root) between two contour samples. [-]
+BETA_STEP = 0.25
+
+
+def _beta_resolved(loop: Loop, path: Any, t: NDArray[Any]) -> NDArray[Any]:
+    """Refine t until the oscillating parts of F move by at most BETA_STEP between
+    samples.
+
+    In the exponential form, F = det(M_E) det T e^m carries the explicit phase factor
+    e^{i l (Im beta - Re beta)}, and M_E holds the entries e^{-beta l} and e^{i beta l}
+    (the other end of each exponential column), of modulus e^{-Re beta l} and
+    e^{-Im beta l}, whose phases Im beta l and Re beta l turn fast where |beta| is large.
+    Near the Kelvin-Voigt point -1/eta, beta runs off to infinity while its argument
+    swings, and a grid chosen by the phase increments alone can alias whole turns in
+    both of its halvings. So the samples resolve l (Im beta - Re beta) everywhere, and
+    beta l itself where one of those entries is not negligible (min(Re, Im) beta l
+    < 40); far out along the real axis (beta's argument pi/4, every entry below e^-40)
+    nothing is added. The branch of the fourth root may switch between samples (a
+    factor i^k); the closest branch is used."""
+    from .characteristic import _first_quadrant_root
+
+    rot = np.array([1.0, 1j, -1.0, -1j])
+    for _ in range(40):
+        b = _first_quadrant_root(loop.beta4(path(t))) * loop.length
+        cand = b[1:, None] - b[:-1, None] * rot[None, :]
+        k = np.argmin(np.abs(cand), axis=1)
+        db = cand[np.arange(cand.shape[0]), k]
+        low = np.minimum(np.minimum(b.real, b.imag)[1:], np.minimum(b.real, b.imag)[:-1]) < 40.0
+        need = np.where(low, np.abs(db), np.abs(db.imag - db.real))
+        bad = ~(need <= BETA_STEP)  # NaN counts as unresolved
+        if not np.any(bad):
+            return t
+        if t.size > 2_000_000:
+            raise RuntimeError("argument principle: beta(s) varies too fast on the contour")
+        idx = np.flatnonzero(bad)
+        parts = np.ceil(
+            np.minimum(np.where(np.isfinite(need[idx]), need[idx], 2.0) / BETA_STEP, 64)
+        )
+        extra = [
+            t[i] + (t[i + 1] - t[i]) * np.arange(1, int(n)) / n
+            for i, n in zip(idx, np.maximum(parts, 2))
+        ]
+        t = np.sort(np.concatenate([t, *extra]))
+    raise RuntimeError("argument principle: beta(s) varies too fast on the contour")
+
+
 def _phase_walk(loop: Loop, path: Any, t: NDArray[Any], max_step: float) -> float:
     """Total change of arg F along z = path(t), t ascending, refined adaptively until
     every increment is below ``max_step``, then verified against a grid with every
     interval halved (an increment close to 2 pi would alias to a small one and lose a
     turn; halving exposes it), until two grids agree."""
-    t = np.unique(np.clip(t, 0.0, 1.0))
+    t = _beta_resolved(loop, path, np.unique(np.clip(t, 0.0, 1.0)))
     total = None
     for _ in range(8):
         for _ in range(60):
@@ -209,6 +259,47 @@ def _real_axis_guesses(loop: Loop, re0: float, re1: float) -> ComplexArray:
             a, fa, b = np.where(same, mid, a), np.where(same, fm, fa), np.where(same, b, mid)
         out.append(0.5 * (a + b))
     return np.concatenate(out).astype(complex) if out else np.zeros(0, dtype=complex)
+
+
+def _kelvin_voigt_guesses(loop: Loop, re0: float, disc: tuple[float, float] | None) -> ComplexArray:
+    """Starting points for the two real chains left of -1/eta (Kelvin-Voigt damping).
+
+    Mode n of the arm with beta_n^4 = b has s^2 + d s + alpha (1 + eta s) b = 0; once
+    eta^2 alpha b > 4 both roots are real, s1 ~ -eta alpha b running to -infinity and
+    s2 ~ -1/eta - 1/(eta^3 alpha b) accumulating at -1/eta from the left, too densely
+    for a sign scan. beta_n l is taken as (n + f) pi for f in (-1/2, -1/4, 0, 1/4): the
+    clamped-free law and its tip-mass and feedback-shifted variants, so that Newton from
+    the union reaches every root of the chain in the window (duplicates are merged)."""
+    if loop.eta <= 0:
+        return np.zeros(0, dtype=complex)
+    acc = -1.0 / loop.eta
+    if re0 >= acc:
+        return np.zeros(0, dtype=complex)
+    a, eta, d, ln = loop.alpha, loop.eta, loop.d, loop.length
+    gap = disc[1] if disc is not None else 0.0
+    # s1 ~ -eta alpha b reaches re0 at b = |re0| / (eta alpha); s2's distance to -1/eta,
+    # 1 / (eta^3 alpha b), reaches the disc radius at b = 1 / (eta^3 alpha gap)
+    b_max = max(abs(re0) / (eta * a), 1.0 / (eta**3 * a * gap) if gap > 0 else 0.0)
+    n_max = int(math.ceil(b_max**0.25 * ln / math.pi)) + 2
+    if n_max > 200_000:
+        n_max = 200_000
+    n = np.arange(1, n_max + 1, dtype=float)
+    out = []
+    for f in (-0.5, -0.25, 0.0, 0.25):
+        b = ((n + f) * math.pi / ln) ** 4
+        # s^2 + (d + eta alpha b) s + alpha b = 0
+        p = d + eta * a * b
+        disc_ = p * p - 4 * a * b
+        real = disc_ > 0
+        sq = np.sqrt(np.where(real, disc_, 0.0))
+        s1 = -(p + sq) / 2
+        s2 = np.where(real, (-2 * a * b) / (p + sq), np.nan)  # the small root, stably
+        out += [s1[real], s2[real]]
+    g = np.concatenate(out)
+    g = g[np.isfinite(g) & (g >= re0) & (g < acc)]
+    if disc is not None:
+        g = g[np.abs(g - disc[0]) > disc[1]]
+    return g.astype(complex)
 
 
 def _modal_guesses(params: ArmParams, gains: Gains, omega_max: float) -> ComplexArray:
@@ -411,7 +502,11 @@ def exact_spectrum(
     box = (re0, re1, -omega_max, omega_max)
     proven = (re1 >= ff.radius) and (re0 <= (default_min if loop.eta > 0 else -ff.radius))
 
-    guesses = [_modal_guesses(params, gains, omega_max), _real_axis_guesses(loop, re0, re1)]
+    guesses = [
+        _modal_guesses(params, gains, omega_max),
+        _real_axis_guesses(loop, re0, re1),
+        _kelvin_voigt_guesses(loop, re0, disc),
+    ]
     if tail:
         n_top = (
             int(math.ceil(math.sqrt(omega_max / math.sqrt(loop.alpha)) * loop.length / math.pi)) + 2

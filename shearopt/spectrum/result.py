@@ -66,6 +66,13 @@ class Spectrum:
         Decay-rate tolerance of ``exponentially_stable``. [s^-1]
     info : dict
         Resolutions, the far-field radius and how it was derived, excluded sets.
+    band : float or None
+        Radius |s| up to which a discretization answers for the spectrum (beyond it
+        the tail law of the PDE does, and the discretization's own values there are
+        artefacts: the FEM's top mesh pairs, the modal residual root, the delay
+        generator's spurious high roots); an unresolved value inside it is
+        *doubtful* and makes the verdict 'undecided' when taking it at face value
+        would change the verdict. None: every unresolved value counts. [s^-1]
     """
 
     values: NDArray[Any]
@@ -77,6 +84,7 @@ class Spectrum:
     counted: int | None = None
     tolerance: float = DEFAULT_TOLERANCE
     info: dict[str, Any] = field(default_factory=dict)
+    band: float | None = None
 
     # -- compatibility with 0.1.0's ExactSpectrum -------------------------------------
     @property
@@ -136,27 +144,45 @@ class Spectrum:
         return float(self.uncertainty[i])
 
     @property
-    def exponentially_stable(self) -> bool:
-        """decay_rate > max(tolerance, uncertainty of the deciding value)."""
-        dr = self.decay_rate
-        if math.isnan(dr):
-            return False
-        return bool(dr > max(self.tolerance, self.deciding_uncertainty))
+    def doubtful(self) -> NDArray[Any]:
+        """Unresolved values inside ``band``: they may be genuine (a second resolution
+        did not confirm them, e.g. a drift just above the tolerance) and could decide
+        the verdict. [bool per value]"""
+        band = math.inf if self.band is None else self.band
+        v = self.values
+        with np.errstate(invalid="ignore"):
+            near = np.abs(v) <= band
+        return np.asarray(~self.resolved & np.isfinite(v) & near)
 
     @property
-    def verdict(self) -> str:
-        """'exponentially stable', 'not exponentially stable' (sup Re = 0 within the
-        tolerance: e.g. undamped high modes), 'unstable', or 'undecided' (nothing
-        resolved)."""
-        dr = self.decay_rate
-        if math.isnan(dr):
-            return "undecided"
+    def exponentially_stable(self) -> bool:
+        """decay_rate > max(tolerance, uncertainty of the deciding value), and no
+        doubtful value says otherwise (see :attr:`verdict`)."""
+        return self.verdict == "exponentially stable"
+
+    def _category(self, dr: float) -> str:
         tol = max(self.tolerance, self.deciding_uncertainty)
         if dr > tol:
             return "exponentially stable"
         if dr >= -tol:
             return "not exponentially stable"
         return "unstable"
+
+    @property
+    def verdict(self) -> str:
+        """'exponentially stable', 'not exponentially stable' (sup Re = 0 within the
+        tolerance: e.g. undamped high modes), 'unstable', or 'undecided': nothing is
+        resolved, or a doubtful value (see :attr:`doubtful`) taken at face value would
+        change the verdict (a second resolution did not confirm it, so it can be
+        neither trusted nor ignored)."""
+        dr = self.decay_rate
+        if math.isnan(dr):
+            return "undecided"
+        out = self._category(dr)
+        dv = self.values[self.doubtful]
+        if dv.size and self._category(min(dr, -float(np.max(dv.real)))) != out:
+            return "undecided"
+        return out
 
     def verdict_line(self) -> str:
         """One line: the verdict with the decay rate and the tail law."""
@@ -178,6 +204,8 @@ class Spectrum:
             "decay_rate": self.decay_rate,
             "exponentially_stable": self.exponentially_stable,
             "verdict": self.verdict,
+            "band": self.band,
+            "doubtful": int(np.sum(self.doubtful)),
             "tolerance": self.tolerance,
             "tail": None if self.tail is None else self.tail.to_dict(),
             "region": self.region,
