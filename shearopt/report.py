@@ -585,24 +585,70 @@ def _html(sections: list[Section], meta: dict[str, Any], out: Path) -> str:
     return "\n".join(parts)
 
 
+def _run_section(name: str, out: Path, quick: bool) -> Section:
+    """One section, timed (module level, so that a worker process can run it)."""
+    fn = dict(SECTIONS)[name]
+    ts = time.perf_counter()
+    sec = fn(out, quick)
+    sec.numbers["seconds"] = time.perf_counter() - ts
+    return sec
+
+
+#: The costliest sections first, so that two workers finish together (measured order).
+_COST_ORDER = ("validation", "optimization", "delay", "maps", "bounds", "figures", "sampled")
+
+
 def reproduce(
-    out: str | Path = "shearopt-report", quick: bool = False, progress: bool = True
+    out: str | Path = "shearopt-report",
+    quick: bool = False,
+    progress: bool = True,
+    workers: int | None = None,
 ) -> Path:
-    """Run every section, write report.md, index.html and numbers.json in ``out``."""
+    """Run every section, write report.md, index.html and numbers.json in ``out``.
+
+    The sections are independent; with ``workers`` > 1 (default: up to 2, one per core)
+    they run in that many worker processes (which die with this process), the costliest
+    first. The numbers are those of a serial run (``workers=1``, in this process)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    todo = SECTIONS
-    sections = []
+    names = [name for name, _ in SECTIONS]
+    import os
+
+    n_work = min(2, os.cpu_count() or 1) if workers is None else int(workers)
+    if n_work < 1:
+        raise ValueError(f"workers must be >= 1 [-], got {workers!r}")
     from tqdm.auto import tqdm
 
-    bar = tqdm(todo, desc="reproduce", unit="section", disable=not progress)
-    for name, fn in bar:
-        bar.set_postfix_str(name)
-        ts = time.perf_counter()
-        sec = fn(out, quick)
-        sec.numbers["seconds"] = time.perf_counter() - ts
-        sections.append(sec)
+    bar = tqdm(total=len(names), desc="reproduce", unit="section", disable=not progress)
+    done: dict[str, Section] = {}
+    if n_work == 1:
+        for name in names:
+            bar.set_postfix_str(name)
+            done[name] = _run_section(name, out, quick)
+            bar.update()
+    else:
+        from ._pool import explain_broken_pool, is_broken, process_pool, shutdown_pool
+
+        order = sorted(names, key=lambda n: _COST_ORDER.index(n) if n in _COST_ORDER else 99)
+        pool = process_pool(n_work)
+        try:
+            futs = {pool.submit(_run_section, n, out, quick): n for n in order}
+            import concurrent.futures as cf
+
+            for f in cf.as_completed(futs):
+                try:
+                    done[futs[f]] = f.result()
+                except Exception as exc:
+                    if is_broken(exc):
+                        raise explain_broken_pool(exc) from exc
+                    raise
+                bar.set_postfix_str(futs[f])
+                bar.update()
+        finally:
+            shutdown_pool(pool)
+    bar.close()
+    sections = [done[name] for name in names]
     meta = {
         "shearopt version": __version__,
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),

@@ -175,5 +175,6 @@ def summary(results: list[Agreement]) -> dict[str, Any]:
         "worst_modal": max(r.modal for r in results),
         "worst_modal_missed": max(r.modal_missed for r in results),
         "worst_fem": max(r.fem for r in results),
-        "verdict_disagreements": sum(len(set(r.verdicts.values())) > 1 for r in results),
+        "verdict_disagreements": sum(not r.verdicts_agree for r in results),
+        "undecided": sum(bool(r.undecided) for r in results),
     }

@@ -109,3 +109,17 @@ def test_high_frequency_loop_gain_matches_the_derivation(changes):
         assert got < 0.1 and hf["trend"] < -0.1
     else:
         assert got == pytest.approx(ref, rel=2e-3)
+
+
+@pytest.mark.parametrize(
+    "changes", [{}, {"motor_lag": 0.002}, {"sensor": "gauges", "payload_ratio": 1.0}]
+)
+def test_batched_tails_equal_one_law_per_gain(changes):
+    """tail_sups (the chains of many shear gains in one batch, as the maps use it)
+    gives exactly the numbers of one tail_law per gain (both signs, five decades)."""
+    from shearopt.spectrum.asymptotics import tail_sups
+
+    loop = Loop.of(ArmParams.paper().replace(**changes), Gains(1.0, 0.0, 0.0))
+    ks = np.concatenate([-np.geomspace(1e-3, 10, 4), np.geomspace(1e-3, 50, 9)])
+    one = [tail_law(loop.with_gains(float(k), 0.0, 0.0), 8).sup_beyond for k in ks]
+    np.testing.assert_array_equal(tail_sups(loop, ks, 8), one)

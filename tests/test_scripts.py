@@ -79,6 +79,27 @@ def test_reproduce_quick(tmp_path):
     _check_in_browser(tmp_path / "index.html", html.count("<img"))
 
 
+def test_report_sections_in_workers_give_the_serial_numbers(tmp_path):
+    """reproduce runs its sections in worker processes by default; a section computed in
+    a worker has exactly the numbers of the same section computed in this process."""
+    from shearopt._pool import process_pool, shutdown_pool
+    from shearopt.report import _run_section
+
+    here = _run_section("spectrum", tmp_path, True)
+    pool = process_pool(1)
+    try:
+        there = pool.submit(_run_section, "spectrum", tmp_path, True).result()
+    finally:
+        shutdown_pool(pool)
+    here.numbers.pop("seconds")
+    there.numbers.pop("seconds")
+    assert there.numbers == here.numbers and there.tables == here.tables
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        from shearopt.report import reproduce
+
+        reproduce(tmp_path, quick=True, workers=0)
+
+
 CHROMIUM = "/usr/bin/chromium"
 
 

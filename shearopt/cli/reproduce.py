@@ -13,6 +13,12 @@ HELP = "the paper's figures and key studies on its parameters -> report.md, inde
 def add(sub: Any) -> None:
     p = sub.add_parser("reproduce", help=HELP, description=HELP + ".")
     p.add_argument("--quick", action="store_true", help="small settings (a smoke test)")
+    p.add_argument(
+        "--workers",
+        type=o.integer("--workers", 1, 64),
+        default=None,
+        help="worker processes for the sections (default: up to 2; 1: serial)",
+    )
     o.add_output(p, json_=False, out="shearopt-report", progress=True)
     p.set_defaults(func=run)
 
@@ -21,7 +27,7 @@ def run(ns: argparse.Namespace) -> int:
     from ..report import reproduce
 
     out = o.out_dir(ns.out)
-    path = reproduce(out, quick=ns.quick, progress=not ns.no_progress)
+    path = reproduce(out, quick=ns.quick, progress=not ns.no_progress, workers=ns.workers)
     print(
         f"wrote {path / 'report.md'}, {path / 'index.html'}, {path / 'numbers.json'} and the figures"
     )

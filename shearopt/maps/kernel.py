@@ -147,7 +147,7 @@ def _tails(params: ArmParams, ks: NDArray[Any], n_from: int, rate: NDArray[Any])
     ks = np.asarray(ks, dtype=float)
     uniq = np.unique(ks)
     if uniq.size <= 2 * TAIL_BINS:
-        vals = {float(k): _tail_sup(params, float(k), n_from) for k in uniq}
+        vals = dict(zip(uniq.tolist(), _tail_sup_many(params, uniq, n_from).tolist()))
         return np.array([vals[float(k)] for k in ks])
     out = np.full(ks.size, np.nan)
     with np.errstate(divide="ignore"):
@@ -155,24 +155,60 @@ def _tails(params: ArmParams, ks: NDArray[Any], n_from: int, rate: NDArray[Any])
     ok = np.isfinite(lk) & (ks != 0)
     lo_i = np.floor(np.where(ok, lk, 0.0) * TAIL_BINS).astype(np.int64)
     sign = np.sign(ks)
-    edge: dict[tuple[float, int], float] = {}
+    cand = np.flatnonzero(ok & np.isfinite(rate))
+    keys = sorted({(float(sign[j]), int(lo_i[j]) + d) for j in cand for d in (0, 1)})
+    kv = np.array([sg * 10.0 ** (i / TAIL_BINS) for sg, i in keys])
+    edge = dict(zip(keys, _tail_sup_many(params, kv, n_from).tolist()))
 
     def at(sg: float, i: int) -> float:
-        key = (sg, i)
-        if key not in edge:
-            edge[key] = _tail_sup(params, sg * 10.0 ** (i / TAIL_BINS), n_from)
-        return edge[key]
+        return float(edge[(sg, i)])
 
-    for j in np.flatnonzero(ok & np.isfinite(rate)):
+    for j in cand:
         a, b = at(float(sign[j]), int(lo_i[j])), at(float(sign[j]), int(lo_i[j]) + 1)
         hi = max(a, b)
         margin = max(0.1 * abs(rate[j]), 1e-6)
         if np.isfinite(hi) and hi < rate[j] - margin:
             out[j] = hi
     rest = np.flatnonzero(np.isnan(out))
-    for j in rest:
-        out[j] = _tail_sup(params, float(ks[j]), n_from)
+    if rest.size:
+        out[rest] = _tail_sup_many(params, ks[rest], n_from)
     return out
+
+
+def _tail_sup_many(params: ArmParams, ks: NDArray[Any], n_from: int) -> NDArray[Any]:
+    """_tail_sup at every k of ``ks``: cached values reused, the others computed in one
+    batch of chains (:func:`~shearopt.spectrum.asymptotics.tail_sups`, the same
+    numbers as one call per gain). [s^-1]"""
+    ks = np.asarray(ks, dtype=float)
+    out = np.full(ks.size, np.nan)
+    todo: list[int] = []
+    for j, k in enumerate(ks.tolist()):
+        key = (params, k, n_from)
+        if key in _TAIL_CACHE:
+            out[j] = _TAIL_CACHE[key]
+        else:
+            todo.append(j)
+    if not todo:
+        return out
+    from ..spectrum.asymptotics import tail_sups
+    from ..spectrum.characteristic import Loop
+
+    p = params.replace(voltage_limit=None)
+    simple = p.input_delay == 0 and p.damping_ratio == 0
+    if simple:
+        loop = Loop.of(p, Gains(1.0, 0.0, 0.0))
+        vals = tail_sups(loop, ks[todo], max(3, n_from))
+    else:
+        vals = np.array([_tail_sup(params, float(ks[j]), n_from) for j in todo])
+    for j, v in zip(todo, vals.tolist()):
+        if len(_TAIL_CACHE) > 65536:
+            _TAIL_CACHE.clear()
+        _TAIL_CACHE[(params, float(ks[j]), n_from)] = float(v)
+        out[j] = v
+    return out
+
+
+_TAIL_CACHE: dict[tuple[ArmParams, float, int], float] = {}
 
 
 @lru_cache(maxsize=4096)

@@ -50,6 +50,7 @@ Three questions, answered from the leading exponential terms of F (see
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -64,6 +65,7 @@ __all__ = [
     "FarField",
     "chain",
     "tail_law",
+    "tail_sups",
     "Tail",
     "loop_gain",
     "high_frequency_loop_gain",
@@ -314,16 +316,28 @@ def _chain_ab(loop: Loop, beta: NDArray[Any], s: NDArray[Any]) -> tuple[NDArray[
     return out[0], out[1]
 
 
-def chain(loop: Loop, n: Any, iterations: int = 40) -> NDArray[Any]:
+def chain(loop: Loop, n: Any, iterations: int = 40, k: Any = None) -> NDArray[Any]:
     """The leading-order eigenvalue of the n-th high mode (upper half plane), for
-    n >= 3 or so (relative error of order e^{-beta_n l}). [s^-1]"""
+    n >= 3 or so (relative error of order e^{-beta_n l}). [s^-1]
+
+    ``k`` (optional, the shape of ``n``) gives each element its own shear gain
+    [V m^2], so that the chains of many gains are computed in one batch (each
+    element's iteration is independent of the others: the result is the same as one
+    call per gain)."""
     n = np.atleast_1d(np.asarray(n, dtype=float))
+    kk = None if k is None else np.broadcast_to(np.asarray(k, dtype=float), n.shape).copy()
+
+    def lp(sel: Any = None) -> Loop:
+        if kk is None:
+            return loop
+        return dataclasses.replace(loop, k=kk if sel is None else kk[sel])  # type: ignore[arg-type]
+
     length = loop.length
     beta = (n - 0.5) * np.pi / length + 0j
     s = _dispersion(loop, beta, 1j * np.sqrt(loop.alpha) * beta**2)
     # fixed point e^{2 i beta l} = -b/a on the branch nearest n pi
     for _ in range(6):
-        a, b = _chain_ab(loop, beta, s)
+        a, b = _chain_ab(lp(), beta, s)
         with np.errstate(all="ignore"):
             lg = np.log(-b / a)
         base = (lg.imag / 2 - 0.5j * lg.real) / length
@@ -338,13 +352,17 @@ def chain(loop: Loop, n: Any, iterations: int = 40) -> NDArray[Any]:
         if not np.any(act):
             break
 
-        def h(bt: NDArray[Any], guess: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any]]:
-            ss = _dispersion(loop, bt, guess)
-            a_, b_ = _chain_ab(loop, bt, ss)
+        idx = np.flatnonzero(act)
+        sub = lp(idx)
+
+        def h(
+            bt: NDArray[Any], guess: NDArray[Any], sub: Loop = sub
+        ) -> tuple[NDArray[Any], NDArray[Any]]:
+            ss = _dispersion(sub, bt, guess)
+            a_, b_ = _chain_ab(sub, bt, ss)
             scale = np.abs(a_) + np.abs(b_)
             return (a_ * np.exp(1j * bt * length) + b_ * np.exp(-1j * bt * length)) / scale, ss
 
-        idx = np.flatnonzero(act)
         with np.errstate(all="ignore"):
             h0, s0 = h(beta[idx], s[idx])
             dh = 1e-7 * np.abs(beta[idx])
@@ -449,10 +467,37 @@ def tail_law(loop: Loop, n_from: int = 8, n_max: float = 3000.0) -> Tail:
     Other configurations (payload, gauges, strain, damping, delay) are evaluated
     from the leading-order chain equation without a closed form.
     """
+    n_all = _tail_indices(n_from, n_max)
+    return _classify(loop, n_from, n_all, chain(loop, n_all))
+
+
+def _tail_indices(n_from: int, n_max: float) -> NDArray[Any]:
+    """The chain indices the law is read from: 300 consecutive, then 200 geometric."""
     n_dense = np.arange(n_from, n_from + 300, dtype=float)
     n_geo = np.unique(np.round(np.geomspace(n_from + 300, max(n_max, n_from + 400), 200)))
-    n_all = np.concatenate([n_dense, n_geo])
-    s = chain(loop, n_all)
+    return np.concatenate([n_dense, n_geo])
+
+
+def tail_sups(loop: Loop, ks: Any, n_from: int = 8, n_max: float = 3000.0) -> NDArray[Any]:
+    """``tail_law(loop with shear gain k, n_from).sup_beyond`` for every k in ``ks``
+    [V m^2], the chains computed in batches of gains (what maps over many shear
+    gains need). [s^-1]"""
+    ks = np.atleast_1d(np.asarray(ks, dtype=float))
+    n_all = _tail_indices(n_from, n_max)
+    out = np.empty(ks.size)
+    per = max(1, 16384 // n_all.size)
+    for j0 in range(0, ks.size, per):
+        kb = ks[j0 : j0 + per]
+        s = chain(loop, np.tile(n_all, kb.size), k=np.repeat(kb, n_all.size))
+        s = s.reshape(kb.size, n_all.size)
+        for j, kj in enumerate(kb):
+            lk = loop.with_gains(float(kj), loop.k1, loop.k2)
+            out[j0 + j] = _classify(lk, n_from, n_all, s[j]).sup_beyond
+    return out
+
+
+def _classify(loop: Loop, n_from: int, n_all: NDArray[Any], s: NDArray[Any]) -> Tail:
+    """The law (form, limit, sup) from the chain values s at indices n_all."""
     re = s.real
     cf, lim_cf = _closed_form(loop)
     extra: dict[str, Any] = {}
