@@ -35,7 +35,14 @@ def _watchdog(parent: int) -> None:
         time.sleep(0.25)
 
 
-def _worker_init(parent: int) -> None:
+def _worker_init(parent: int, blas_threads: int | None = None) -> None:
+    if blas_threads is not None:
+        # the workers share the cores: one BLAS thread each (OpenBLAS's default, one
+        # thread per core in every worker, oversubscribes them and made the report's
+        # sections 1.5-2x slower in parallel than alone, measured)
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(limits=blas_threads)
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
@@ -49,12 +56,14 @@ def _worker_init(parent: int) -> None:
 
 
 def process_pool(max_workers: int | None = None) -> cf.ProcessPoolExecutor:
-    """A spawn-context process pool whose workers die with this process."""
+    """A spawn-context process pool whose workers die with this process; each worker's
+    BLAS uses its share of the cores (cpu_count // workers, at least 1)."""
+    n = max_workers or os.cpu_count() or 1
     return cf.ProcessPoolExecutor(
-        max_workers=max_workers or os.cpu_count() or 1,
+        max_workers=n,
         mp_context=mp.get_context("spawn"),
         initializer=_worker_init,
-        initargs=(os.getpid(),),
+        initargs=(os.getpid(), max(1, (os.cpu_count() or 1) // n)),
     )
 
 

@@ -595,7 +595,7 @@ def _run_section(name: str, out: Path, quick: bool) -> Section:
 
 
 #: The costliest sections first, so that two workers finish together (measured order).
-_COST_ORDER = ("validation", "optimization", "delay", "maps", "bounds", "figures", "sampled")
+_COST_ORDER = ("maps", "validation", "sampled", "optimization", "delay", "bounds", "figures")
 
 
 def reproduce(

@@ -207,30 +207,25 @@ class SampledLoopFunction:
         c, d = self.blocks[:, 1, 0], self.blocks[:, 1, 1]
         zz = z[..., None]
         det = (zz - a) * (zz - d) - b * c
-        xm = self.X.reshape(-1, 2, nr)
-        f = np.einsum("mik,...k->...mi", xm, u_r) + self.b_m
+        # contractions as matrix products (BLAS), not einsum: 5-10x faster here
+        xt = self.X.T.astype(complex)  # (nr, 2 m): row pairs (0, 1) of each block
+        mshape = z.shape + (-1, 2)
+        f = (u_r @ xt).reshape(mshape) + self.b_m
         v0 = ((zz - d) * f[..., 0] + b * f[..., 1]) / det
         v1 = (c * f[..., 0] + (zz - a) * f[..., 1]) / det
-        h = (
-            np.einsum("jk,...k->...j", self.c_r, u_r)
-            + np.einsum("jm,...m->...j", self.c_m[..., 0], v0)
-            + np.einsum("jm,...m->...j", self.c_m[..., 1], v1)
-        )
+        cr, c0, c1 = (x.T.astype(complex) for x in (self.c_r, self.c_m[..., 0], self.c_m[..., 1]))
+        h = u_r @ cr + v0 @ c0 + v1 @ c1
         if not derivative:
             return h
         # dH/dz = -Cy (zI - Ad)^{-2} Bd: apply the same solve to the solution
         du_r = -_solve_small(zr, u_r)
-        df = np.einsum("mik,...k->...mi", xm, du_r)
+        df = (du_r @ xt).reshape(mshape)
         # d/dz [(zI - M)^{-1} f] = -(zI - M)^{-1} v + (zI - M)^{-1} df
         g0 = df[..., 0] - v0
         g1 = df[..., 1] - v1
         dv0 = ((zz - d) * g0 + b * g1) / det
         dv1 = (c * g0 + (zz - a) * g1) / det
-        dh = (
-            np.einsum("jk,...k->...j", self.c_r, du_r)
-            + np.einsum("jm,...m->...j", self.c_m[..., 0], dv0)
-            + np.einsum("jm,...m->...j", self.c_m[..., 1], dv1)
-        )
+        dh = du_r @ cr + dv0 @ c0 + dv1 @ c1
         return h, dh
 
     def value(self, z: Array, gains: Array, derivative: bool = False) -> Any:
@@ -275,16 +270,27 @@ def newton_batch(
     fn: Any, x0: Array, gains: Array, iterations: int = 12, rtol: float = 1e-14
 ) -> tuple[Array, Array]:
     """Newton on fn.value(x, gains, derivative=True) from x0 (P, m); returns the roots
-    and |last step| (inf where it failed)."""
+    and |last step| (inf where it failed).
+
+    Only the roots still moving are evaluated: a root stops once its step is below
+    ``rtol`` relative (or not finite: its point has no usable value there), which
+    leaves the others' iterations unchanged and costs a few evaluations of the
+    settled majority instead of ``iterations``."""
     x = np.array(x0, dtype=complex)
-    step = np.zeros(x.shape, dtype=complex)
+    P, m = x.shape
+    flat = x.reshape(-1)
+    g_rows = np.repeat(np.arange(P), m)
+    last = np.full(flat.shape, np.inf)
+    act = np.arange(flat.size)
     with np.errstate(all="ignore"):
         for _ in range(iterations):
-            f, df = fn.value(x, gains, derivative=True)
-            step = f / df
-            step = np.where(np.isfinite(step), step, np.nan)
-            x = x - np.where(np.isfinite(step), step, 0.0)
-            if np.all(~np.isfinite(step) | (np.abs(step) <= rtol * np.abs(x))):
+            if act.size == 0:
                 break
-    last = np.where(np.isfinite(step), np.abs(step), np.inf)
-    return x, last
+            f, df = fn.value(flat[act][:, None], gains[g_rows[act]], derivative=True)
+            step = (f / df)[:, 0]
+            fin = np.isfinite(step)
+            last[act] = np.where(fin, np.abs(step), np.inf)
+            flat[act[fin]] -= step[fin]
+            keep = fin & ~(np.abs(step) <= rtol * np.abs(flat[act]))
+            act = act[keep]
+    return flat.reshape(P, m), last.reshape(P, m)
