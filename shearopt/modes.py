@@ -23,6 +23,7 @@ alpha w'''(t, 0) = int w_tt dr + m w_tt(l) + l (1 + mu) x_tt exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -72,6 +73,13 @@ def cantilever_roots(n_modes: int, payload_ratio: float = 0.0) -> FloatArray:
 
     n_modes = check.integer("n_modes", n_modes, lo=1, hi=1_000_000)
     payload_ratio = check.real("payload_ratio", payload_ratio, "-", lo=0.0)
+    return _roots(int(n_modes), float(payload_ratio)).copy()
+
+
+@lru_cache(maxsize=64)
+def _roots(n_modes: int, payload_ratio: float) -> FloatArray:
+    """cantilever_roots, cached (every modal model needs the first few thousand roots
+    for its residual mode; read-only: callers get a copy)."""
     n = np.arange(1, int(n_modes) + 1, dtype=float)
     lo = (n - 1.0) * np.pi
     hi = n * np.pi
@@ -90,6 +98,7 @@ def cantilever_roots(n_modes: int, payload_ratio: float = 0.0) -> FloatArray:
         d = (_freq_fun(x + h, mu) - _freq_fun(x - h, mu)) / (2 * h)
         step = _freq_fun(x, mu) / d
         x = np.where(np.abs(step) < 1e-6, x - step, x)
+    x.setflags(write=False)
     return x
 
 

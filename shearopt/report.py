@@ -595,7 +595,7 @@ def _run_section(name: str, out: Path, quick: bool) -> Section:
 
 
 #: The costliest sections first, so that two workers finish together (measured order).
-_COST_ORDER = ("maps", "validation", "sampled", "optimization", "delay", "bounds", "figures")
+_COST_ORDER = ("sampled", "validation", "optimization", "maps", "delay", "figures", "bounds")
 
 
 def reproduce(
