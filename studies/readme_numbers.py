@@ -128,7 +128,7 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
     if tests:
         _, t_tests = _timed(
             lambda: subprocess.run(
-                [sys.executable, "-m", "pytest", "-q"], cwd=ROOT, check=True, capture_output=True
+                [sys.executable, "-m", "pytest", "-q", "-n", "2"], cwd=ROOT, check=True, capture_output=True
             )
         )
         lines.append(f"- The README's test command (the whole suite): {t_tests:.0f} s.")
