@@ -128,10 +128,24 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
     if tests:
         _, t_tests = _timed(
             lambda: subprocess.run(
-                [sys.executable, "-m", "pytest", "-q", "-n", "2"], cwd=ROOT, check=True, capture_output=True
+                [sys.executable, "-m", "pytest", "-q", "-n", "2"],
+                cwd=ROOT,
+                check=True,
+                capture_output=True,
             )
         )
-        lines.append(f"- The README's test command (the whole suite): {t_tests:.0f} s.")
+        _, t_fast = _timed(
+            lambda: subprocess.run(
+                [sys.executable, "-m", "pytest", "-q", "-m", "not slow"],
+                cwd=ROOT,
+                check=True,
+                capture_output=True,
+            )
+        )
+        lines.append(
+            f"- The README's test command (the whole suite, 2 workers): {t_tests:.0f} s; the "
+            f'inner loop `python -m pytest -q -m "not slow"` (serial): {t_fast:.0f} s.'
+        )
     return lines
 
 

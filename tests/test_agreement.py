@@ -20,6 +20,7 @@ def cases():
     return [random_case(rng) for _ in range(N_CASES)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("i", range(N_CASES))
 def test_random_case(cases, i):
     p, g = cases[i]
@@ -42,6 +43,7 @@ def test_random_case(cases, i):
 BENCH_CASES = [84, 188, 477, 564, 987]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("i", BENCH_CASES)
 def test_bench_case(i):
     p, g = random_case(np.random.default_rng([SEED, i]))
@@ -55,6 +57,7 @@ def test_bench_case(i):
         assert r.verdicts["fem"] == "undecided"
 
 
+@pytest.mark.slow
 def test_count_near_kelvin_voigt_point():
     """The winding number of F around a thin box just right of -1/eta (F analytic, no
     zero there) is 0, as a dense 200001-point unwrap of arg F on each edge says
@@ -77,6 +80,7 @@ def test_count_near_kelvin_voigt_point():
     assert abs(_count_box(loop, box)) < 1e-6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("i", [84, 188, 211])
 def test_default_window_counts_close_with_kelvin_voigt(i):
     """exact_spectrum's default window (stopping 0.1 % right of -1/eta) once refused

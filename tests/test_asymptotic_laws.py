@@ -50,6 +50,7 @@ def _config(p, g):
     return {**d, "k": g.k, "k1": g.k1, "k2": g.k2}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CONFIGS))
 def test_tail_law_matches_the_derivation(name):
     p, g = _case(CONFIGS[name])
@@ -79,6 +80,7 @@ def test_chain_roots_match_the_derivation(name):
         assert abs(best - ref) < 1e-9 * abs(ref), (n, best, ref)
 
 
+@pytest.mark.slow
 def test_fast_real_root_matches_the_derivation():
     sp = exact_spectrum(PAPER, G, omega_max=1e4)
     ref = oracle.fast_real_roots(_config(PAPER, G))["roots"]
@@ -88,6 +90,7 @@ def test_fast_real_root_matches_the_derivation():
     assert sp_m.real()[0] == pytest.approx(ref[0], rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
     [
@@ -111,6 +114,7 @@ def test_high_frequency_loop_gain_matches_the_derivation(changes):
         assert got == pytest.approx(ref, rel=2e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes", [{}, {"motor_lag": 0.002}, {"sensor": "gauges", "payload_ratio": 1.0}]
 )

@@ -24,6 +24,7 @@ def test_exact_k1_boundary_is_the_low_frequency_routh_line(paper):
     assert c0 == pytest.approx(0.0, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_map_boundary_agrees_with_exact_within_grid(paper):
     """Along k1 at fixed k, the modal map's stability edge lies in the grid cell that
     contains the exact line."""

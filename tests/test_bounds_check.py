@@ -37,6 +37,7 @@ def _inside(params, lam1, n, rng):
     return g[ok][:n]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["computed", "quoted"])
 def test_points_inside_bounds_are_stable(which):
     p = ArmParams.paper()
@@ -74,6 +75,7 @@ def test_points_inside_bounds_are_stable(which):
         assert exact_stable == bool(st[i]), f"map and exact spectrum disagree at {g}"
 
 
+@pytest.mark.slow
 def test_decay_vanishes_inside_bounds():
     """Exact spectrum: at fixed small k the first mode's decay rate inside (18) falls
     like 1/k1^2 as k1 grows (slope -2 on log-log, measured)."""

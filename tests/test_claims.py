@@ -10,6 +10,7 @@ def quick_claims():
     return {c.number: c for c in validate.claims(quick=True)}
 
 
+@pytest.mark.slow
 def test_claim1_exponential_stability(quick_claims):
     """Holds for the paper's ideal servo (high modes level off at -alpha/(c k l)), not for
     a drive lag (Re lambda_n -> 0), none for a torque drive: 'holds, qualified'."""
@@ -36,6 +37,7 @@ def test_claim1_exponential_stability(quick_claims):
     assert rates[0.01] == pytest.approx(predicted, rel=2e-3)
 
 
+@pytest.mark.slow
 def test_claim2_strain_feedback_sign(quick_claims):
     c = quick_claims[2]
     assert c.verdict == "refuted"
@@ -43,6 +45,7 @@ def test_claim2_strain_feedback_sign(quick_claims):
     assert c.numbers["rho_sampled_k-1_zeta1pc"] < 1
 
 
+@pytest.mark.slow
 def test_claim3_position_unchanged(quick_claims):
     c = quick_claims[3]
     assert c.numbers["max_cart_difference_m"] < 0.01 * 0.1
@@ -52,6 +55,7 @@ def test_claim3_position_unchanged(quick_claims):
     )
 
 
+@pytest.mark.slow
 def test_claim4_bounds(quick_claims):
     c = quick_claims[4]
     assert c.verdict == "holds, qualified"
@@ -61,6 +65,7 @@ def test_claim4_bounds(quick_claims):
     )
 
 
+@pytest.mark.slow
 def test_claim5_lambda1(quick_claims):
     c = quick_claims[5]
     assert c.verdict == "refuted"
@@ -68,10 +73,12 @@ def test_claim5_lambda1(quick_claims):
     assert c.numbers["ratio"] == pytest.approx(78.91 * (1.87510407 / 0.6) ** 4 / 246.74, rel=1e-8)
 
 
+@pytest.mark.slow
 def test_claim6_payload(quick_claims):
     assert quick_claims[6].verdict == "holds"
 
 
+@pytest.mark.slow
 def test_claim7_torque_drive(quick_claims):
     c = quick_claims[7]
     assert c.verdict == "holds"
@@ -81,6 +88,7 @@ def test_claim7_torque_drive(quick_claims):
     )
 
 
+@pytest.mark.slow
 def test_claim8_sampling(quick_claims):
     c = quick_claims[8]
     assert c.numbers["k_star_undamped"] is None
@@ -90,6 +98,7 @@ def test_claim8_sampling(quick_claims):
     )
 
 
+@pytest.mark.slow
 def test_claim9_energy_rate(quick_claims):
     c = quick_claims[9]
     assert c.verdict == "corrected"
@@ -97,6 +106,7 @@ def test_claim9_energy_rate(quick_claims):
     assert c.numbers["ratio_to_c_k_over_alpha"] == pytest.approx(78.91, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_claim10_small_delays(quick_claims):
     """The verdict from the high-frequency loop gain (LRW 1996), confirmed independently by
     the roots of the exact delayed characteristic function at a small delay: the ideal

@@ -24,6 +24,7 @@ def test_bounds_by_hand(paper, paper_gains):
     assert paper_bounds(paper, Gains(0.85, 79.2, 2000.0)).computed.holds
 
 
+@pytest.mark.slow
 def test_spectrum_table_has_a_verdict_line(capsys):
     assert main(["spectrum", "--omega-max", "600"]) == 0
     out = capsys.readouterr().out
@@ -34,6 +35,7 @@ def test_spectrum_table_has_a_verdict_line(capsys):
     assert "verdict: not exponentially stable" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_spectrum_json_and_damped_modal(capsys):
     assert main(["spectrum", "--omega-max", "600", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -46,6 +48,7 @@ def test_spectrum_json_and_damped_modal(capsys):
     assert data["method"] == "modal" and any(e["resolved"] for e in data["listed"])
 
 
+@pytest.mark.slow
 def test_bounds_and_delay_commands(capsys):
     assert main(["bounds"]) == 0
     assert "246.74" in capsys.readouterr().out
@@ -56,6 +59,7 @@ def test_bounds_and_delay_commands(capsys):
     assert "tau* = 0" in capsys.readouterr().out  # the ideal servo is not delay-robust
 
 
+@pytest.mark.slow
 def test_map_command(tmp_path, capsys):
     argv = ["map", "--k", "0.2:2:4", "--k1", "40,79.2", "--k2", "0.5", "--n-modes", "6"]
     assert main([*argv, "--serial", "--no-progress", "--out", str(tmp_path), "--json"]) == 0
@@ -102,6 +106,7 @@ BAD = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv,word", BAD)
 def test_bad_input_one_line_exit_2(argv, word):
     proc = subprocess.run(
@@ -123,6 +128,7 @@ def test_out_that_is_a_file(tmp_path, capsys):
     assert err.count("\n") == 1 and "--out" in err
 
 
+@pytest.mark.slow
 def test_exact_map_command_and_negative_axis_values(tmp_path, capsys):
     """--loop exact labels the regions of the exact boundary; an axis starting below zero
     is a value, not an option (--k1 -50:400:6). Oracle: the exact boundary of this slice

@@ -16,6 +16,7 @@ G = Gains.paper_set_point()
 LAG_VISC = PAPER.replace(motor_lag=0.002, viscous_damping=40.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
     [dict(motor_lag=0.002, viscous_damping=40.0, input_delay=1e-3), dict(input_delay=1e-4)],
@@ -37,6 +38,7 @@ def test_modal_delay_spectrum_matches_exact(changes):
     assert sp.verdict == ex.verdict
 
 
+@pytest.mark.slow
 def test_zero_delay_is_todays_loop():
     ex0 = exact_spectrum(PAPER, G, omega_max=2000.0)
     ex1 = exact_spectrum(PAPER.replace(input_delay=0.0), G, omega_max=2000.0)
@@ -130,6 +132,7 @@ def test_small_delay_verdicts(name):
     assert out["confirmed_by_root_tracking"], out["tracking"]
 
 
+@pytest.mark.slow
 def test_delay_margin_map_matches_points():
     ks, k1s = np.array([0.3, 0.85]), np.array([40.0, 79.2])
     ds = delay_margin_map(LAG_VISC, ks, k1s, [0.5], omega_max=1e5)
@@ -140,6 +143,7 @@ def test_delay_margin_map_matches_points():
             assert got == pytest.approx(dm.margin, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_not_robust_loops_have_zero_margin():
     assert delay_margin(PAPER, G).margin == 0.0  # ideal servo: |L| -> infinity
     assert delay_margin(PAPER.replace(motor_lag=0.002), G).margin == 0.0  # not exp. stable

@@ -49,6 +49,7 @@ def test_count_and_refinement(paper, paper_gains):
     assert np.all(f < 1e-4 * f_near)
 
 
+@pytest.mark.slow
 def test_fast_real_eigenvalue_matches_asymptote(paper, paper_gains):
     """The fast real root approaches -alpha^(3/2)/(2 c^2 k^2) (semi-infinite beam root
     impedance -(1+i) beta^3, derived in shearopt.exact) as k -> 0."""
@@ -59,6 +60,7 @@ def test_fast_real_eigenvalue_matches_asymptote(paper, paper_gains):
         assert fast == pytest.approx(asym, rel=0.02)
 
 
+@pytest.mark.slow
 def test_energy_identity_factor(paper):
     """For y = w'' and k1 = k2 = 0, E(t) of (13) obeys E' = -c k [y_t'(root)]^2: checked
     on exact eigenmodes, where E' = 2 Re(s) E. The paper prints -(k/alpha)[...]^2; the

@@ -29,6 +29,7 @@ def test_open_loop_fem_frequencies_converge_at_fourth_order(paper):
     assert fit_order(ns, errs) == pytest.approx(4.0, abs=0.3)
 
 
+@pytest.mark.slow
 def test_closed_loop_fem_matches_exact_spectrum(paper, paper_gains):
     ex = exact_spectrum(paper, paper_gains, omega_max=2000.0).oscillatory(3)
     ns = np.array([8, 16, 32])
@@ -44,6 +45,7 @@ def test_closed_loop_fem_matches_exact_spectrum(paper, paper_gains):
     assert np.max(np.abs(e64 - ex) / np.abs(ex)) < 1e-5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
     [{"payload_ratio": 0.5}, {"sensor": "gauges"}, {"motor_lag": 0.005}, {"controller": "strain"}],
@@ -71,6 +73,7 @@ def test_fem_damped_matches_modal(paper, paper_gains):
     np.testing.assert_allclose(_lowest(FEMModel(p, 48).eigenvalues(paper_gains)), md, rtol=2e-5)
 
 
+@pytest.mark.slow
 def test_energy_identity_along_fem_solution(paper):
     """Sec. II-B for y = w'': E(0) - E(T) = int_0^T c k [y_t'(root)]^2 dt (the corrected
     factor), and E decays at twice the spectral abscissa of the exact spectrum."""
@@ -100,6 +103,7 @@ def test_fem_sampled_loop_matches_modal():
     assert np.max(np.abs(r.tip - ref.tip)) < 1e-5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("motor", ["velocity", "torque"])
 def test_fem_held_plant_with_a_drive_converges_to_the_modal_loop(motor):
     """Lagged velocity drive and torque drive (5 ms) in the FEM's sampled loop: its

@@ -13,6 +13,7 @@ from shearopt.maps.labelled import exact_stable_map
 P = ArmParams.paper()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "params,k,k1,k2",
     [
@@ -47,6 +48,7 @@ def test_labelled_map_agrees_with_per_point_exact_spectra(params, k, k1, k2):
     assert ds.stable.any() and not ds.stable.all()
 
 
+@pytest.mark.slow
 def test_missed_crossings_are_caught_by_the_verification_points():
     """Traced only up to 50 rad/s, the Kelvin-Voigt slice loses a crossing curve; two
     regions merge, their exact verdicts disagree, and the map refuses rather than label."""

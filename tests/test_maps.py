@@ -18,6 +18,7 @@ def small_axes():
     )
 
 
+@pytest.mark.slow
 def test_continuous_map_matches_exact_spectrum():
     """The map's decay rate is the PDE's: against exact_spectrum (characteristic
     function, independent of the modal model) at points of a small slice."""
@@ -33,6 +34,7 @@ def test_continuous_map_matches_exact_spectrum():
             assert bool(got.converged)
 
 
+@pytest.mark.slow
 def test_slow_pi_pole_to_full_precision():
     """The paper's gains: the decisive root is the PI pole near -k2/k1 = -0.0063 1/s next
     to modes at 1e4 rad/s; the map refines it on the secular function to 1e-11."""
@@ -133,6 +135,7 @@ def test_map_memory_budget(monkeypatch):
         )
 
 
+@pytest.mark.slow
 def test_process_pool_matches_serial(small_axes):
     p = ArmParams.paper()
     kw = dict(n_modes=6, chunk_size=8, progress=False, **small_axes)
@@ -142,6 +145,7 @@ def test_process_pool_matches_serial(small_axes):
     np.testing.assert_array_equal(par.decay_rate.values, ser.decay_rate.values)
 
 
+@pytest.mark.slow
 @pytest.mark.distributed
 def test_dask_local_cluster(small_axes):
     distributed = pytest.importorskip("distributed")
@@ -158,6 +162,7 @@ def test_dask_local_cluster(small_axes):
     np.testing.assert_array_equal(ds.decay_rate.values, ser.decay_rate.values)
 
 
+@pytest.mark.slow
 def test_binned_tail_law_gives_the_same_map_as_per_point(monkeypatch):
     """Many distinct shear gains: the tail law at bin edges (kernel._tails) must give the
     bit-identical chunk that a per-point evaluation gives (it is used only where it cannot

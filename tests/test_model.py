@@ -59,6 +59,7 @@ def _lowest(ev, n=3):
     return ev[np.argsort(ev.imag)][:n]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k", [0.85, 9.19])
 def test_modal_converges_to_exact_with_measured_order(paper, k):
     g = Gains(k, 79.2, 0.5)
@@ -93,6 +94,7 @@ def test_pure_shear_feedback_damps_every_mode(paper):
     assert np.max(np.abs(ev0.real)) < 1e-9 * np.max(np.abs(ev0))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
     [
@@ -117,6 +119,7 @@ def test_variants_match_exact(changes):
     np.testing.assert_allclose(md, ex, rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_linear_model_api(paper, paper_gains):
     m = ModalModel(paper, 8)
     lin = m.linearize(paper_gains)

@@ -37,6 +37,7 @@ def test_methods_listed():
     assert set(METHODS) == {"gains", "filter", "shaped", "zv", "zvd", "zvdd", "ei"}
 
 
+@pytest.mark.slow
 def test_gains_design_is_certified_and_meets_its_spec(designs):
     d = designs["gains"]
     assert d.certified and not d.certificate["reasons"]
@@ -49,6 +50,7 @@ def test_gains_design_is_certified_and_meets_its_spec(designs):
         assert designs[name].certified, designs[name].certificate["reasons"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model,tol_s", [("design", 2e-3), ("fine", 5e-3), ("fem", 5e-3)])
 def test_stored_metrics_are_reproduced_by_the_independent_simulator(designs, model, tol_s):
     for name in ("gains", "zv"):
@@ -60,6 +62,7 @@ def test_stored_metrics_are_reproduced_by_the_independent_simulator(designs, mod
         assert again["peak_voltage_V"] == pytest.approx(m["peak_voltage_V"], rel=0.02), name
 
 
+@pytest.mark.slow
 def test_json_round_trip_keeps_every_field_and_the_metrics(designs, tmp_path):
     for d in designs.values():
         text = d.to_json()
@@ -72,6 +75,7 @@ def test_json_round_trip_keeps_every_field_and_the_metrics(designs, tmp_path):
         )
 
 
+@pytest.mark.slow
 def test_shaped_methods_beat_the_step_and_respect_the_velocity_limit(designs):
     g = designs["gains"].worst["tip_settling_s"]
     vel = abs(designs["zv"].target) / (DEFAULT_PARAMS.servo_gain * 10.0)  # 0.108 s
@@ -137,6 +141,7 @@ def test_frequency_error_scales_the_cantilever_frequencies_by_one_plus_e():
         np.testing.assert_allclose(cantilever_modes(q, 3).omega, (1 + e) * w0, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_sensitivity_curves_at_zero_error_match_the_design_and_find_the_instability(designs):
     s = sensitivity(designs, values=[-0.25, 0.0, 0.1])
     assert list(s.design.values) == ["gains", "zv", "shaped"]
@@ -157,6 +162,7 @@ def test_sensitivity_curves_at_zero_error_match_the_design_and_find_the_instabil
     assert np.isinf(s.tip_settling_s.sel(value=-0.25)).all()
 
 
+@pytest.mark.slow
 def test_sensitivity_bad_input(designs):
     with pytest.raises(ValueError, match="designs"):
         sensitivity([])
@@ -181,6 +187,7 @@ def test_pareto_mask_against_the_definition():
     np.testing.assert_array_equal(pareto_mask(pts), brute)
 
 
+@pytest.mark.slow
 def test_tradeoff_front(designs):
     tr = tradeoff(designs, {"payload_ratio": (0.0, 0.5)}, n_samples=3)
     nom = tr.nominal_settling_s.values
@@ -190,6 +197,7 @@ def test_tradeoff_front(designs):
     assert bool(tr.pareto.values[i])  # the fastest nominal design is never dominated
 
 
+@pytest.mark.slow
 def test_plot_renders(designs, tmp_path):
     path = tmp_path / "zv.png"
     designs["zv"].plot(path)

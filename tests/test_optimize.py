@@ -33,6 +33,7 @@ def small_design():
     return optimize_gains(DEFAULT_PARAMS, spec=spec, n_modes=4, grid=2, starts=2)
 
 
+@pytest.mark.slow
 def test_design_meets_spec_and_beats_paper(small_design):
     d = small_design
     m = d.metrics[0]
@@ -47,6 +48,7 @@ def test_design_meets_spec_and_beats_paper(small_design):
     assert m["tip_settling_s"] < paper["tip_settling_s"]
 
 
+@pytest.mark.slow
 def test_design_json_roundtrip_reproduces_metrics(small_design):
     back = GainDesign.from_json(small_design.to_json())
     assert back.gains == small_design.gains
@@ -57,6 +59,7 @@ def test_design_json_roundtrip_reproduces_metrics(small_design):
     assert json.loads(small_design.to_json())["spec"]["voltage_limit"] == 10.0
 
 
+@pytest.mark.slow
 def test_shaped_reference_near_velocity_limit(small_design):
     spec = DesignSpec(t_final=1.5)
     sh = shape_reference(DEFAULT_PARAMS, small_design.gains, n_modes=4, spec=spec, horizon=0.6)

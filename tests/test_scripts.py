@@ -19,6 +19,7 @@ def _load(path: Path):
     return mod
 
 
+@pytest.mark.slow
 def test_sampled_critical_gain_study(tmp_path, capsys):
     mod = _load(ROOT / "studies" / "sampled_critical_gain.py")
     assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
@@ -32,12 +33,14 @@ def test_sampled_critical_gain_study(tmp_path, capsys):
     assert undamped["k_star_N16"] is None
 
 
+@pytest.mark.slow
 def test_gain_map_study(tmp_path):
     mod = _load(ROOT / "studies" / "gain_map.py")
     assert mod.main(["--quick", "--out", str(tmp_path), "--n-modes", "6"]) == 0
     assert (tmp_path / "map_continuous_fine.png").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [6, 7, 8, 9, 10])
 def test_paper_figure_scripts(tmp_path, n, capsys):
     mod = _load(ROOT / "paper_figs" / f"fig{n}.py")
@@ -65,6 +68,7 @@ def test_paper_figure_scripts(tmp_path, n, capsys):
         )
 
 
+@pytest.mark.slow
 def test_reproduce_quick(tmp_path):
     from shearopt.cli import main
 
@@ -79,6 +83,7 @@ def test_reproduce_quick(tmp_path):
     _check_in_browser(tmp_path / "index.html", html.count("<img"))
 
 
+@pytest.mark.slow
 def test_report_sections_in_workers_give_the_serial_numbers(tmp_path):
     """reproduce runs its sections in worker processes by default; a section computed in
     a worker has exactly the numbers of the same section computed in this process."""
@@ -133,6 +138,7 @@ def _check_in_browser(page, n_images):
     assert page.with_name("index.png").stat().st_size > 50_000
 
 
+@pytest.mark.slow
 def test_explore_notebook_executes(tmp_path):
     jupytext = pytest.importorskip("jupytext")
     nbclient = pytest.importorskip("nbclient")
@@ -148,6 +154,7 @@ def test_explore_notebook_executes(tmp_path):
     assert "tip settling time" in outputs
 
 
+@pytest.mark.slow
 def test_claims_study_and_cli(tmp_path, capsys):
     mod = _load(ROOT / "studies" / "claims.py")
     assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
@@ -160,6 +167,7 @@ def test_claims_study_and_cli(tmp_path, capsys):
     assert len(json.loads(capsys.readouterr().out)) == 10
 
 
+@pytest.mark.slow
 def test_optimize_cli_and_study(tmp_path, capsys):
     from shearopt.cli import main
 

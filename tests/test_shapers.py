@@ -98,6 +98,7 @@ def test_rounding_to_the_grid_leaves_residual_vibration():
     assert 0.10 < v < 0.20
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("zeta", [0.0, 0.016])
 @pytest.mark.parametrize("name", ["zv", "zvd", "zvdd", "ei"])
 def test_grid_shapers_meet_their_constraints(name, zeta):

@@ -44,6 +44,7 @@ def test_set_point_equals_independent_modal_solution(paper, paper_gains):
     assert r.x[-1] == pytest.approx(0.1, abs=1e-4)
 
 
+@pytest.mark.slow
 def test_saturation_path_equals_linear_when_inactive(paper, paper_gains):
     lin = simulate(paper, paper_gains, SetPoint(0.1), 0.5, n_modes=4, dt=1e-3)
     sat = simulate(
@@ -52,6 +53,7 @@ def test_saturation_path_equals_linear_when_inactive(paper, paper_gains):
     assert np.max(np.abs(lin.tip - sat.tip)) < 1e-7
 
 
+@pytest.mark.slow
 def test_saturation_limits_voltage(paper, paper_gains):
     r = simulate(
         paper.replace(voltage_limit=3.0), paper_gains, SetPoint(0.1), 1.0, n_modes=4, dt=1e-3
@@ -127,6 +129,7 @@ def test_references_derivatives():
     np.testing.assert_allclose(s(t[10:-10])[1], 0.05 * np.cos(t[10:-10]), atol=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "sys",
     [

@@ -41,6 +41,7 @@ def _sign_changes(loop, x):
     return x[:-1][(f[1:] != f[:-1]) & (f[1:] != 0) & (f[:-1] != 0)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_real_roots_equal_brute_force_scan(name):
     """exact_spectrum's real roots are exactly the sign changes of F along the real axis,
@@ -139,6 +140,7 @@ def test_lag_drive_high_modes_lose_their_damping():
     assert ms.verdict == "not exponentially stable"  # not the truncation's rate
 
 
+@pytest.mark.slow
 def test_modal_resolved_values_are_exact_roots():
     """Every value the modal model (N = 32) calls resolved is within 1e-6 of an exact
     root (inside the exact search window); the residual mode's spurious fast real
@@ -169,6 +171,7 @@ def test_modal_resolved_values_are_exact_roots():
     assert not sp.resolved[beyond].any() and not sp.resolved[wrong].any()
 
 
+@pytest.mark.slow
 def test_fem_top_modes_unresolved_low_modes_exact():
     """FEM 64 elements: the top mesh pairs (Re ~ 0 at Im ~ 6e6, round-off signs) are
     not resolved; the resolved values are exact roots to 1e-6; the verdict is exact."""
@@ -184,6 +187,7 @@ def test_fem_top_modes_unresolved_low_modes_exact():
         assert sp.verdict == ex.verdict, name
 
 
+@pytest.mark.slow
 def test_slow_roots_to_1e11():
     """The slow PI roots (-0.0063 and -7.35 1/s) from matrices of norm 1e10-1e14, to 1e-11
     relative against the exact spectrum: modal N = 32 and FEM 64."""
@@ -195,6 +199,7 @@ def test_slow_roots_to_1e11():
         np.testing.assert_allclose(got, slow, rtol=1e-11)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damping", [{"viscous_damping": 2.0}, {"kelvin_voigt": 2e-5}])
 def test_damped_exact_modal_fem_agree(damping):
     """Both exact damping models: modal N = 32 and FEM 64 with the equivalent damping
@@ -206,6 +211,7 @@ def test_damped_exact_modal_fem_agree(damping):
         np.testing.assert_allclose(got, ex, rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_kelvin_voigt_accumulation_point():
     """Kelvin-Voigt: s = -1/eta is an accumulation point of the spectrum; the decay rate
     is at most 1/eta and the tail says so."""
@@ -257,6 +263,7 @@ def test_bad_input(call, word):
         call()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bench_case", [165, 865])
 def test_kelvin_voigt_real_chains_equal_brute_force_scan(bench_case):
     """Kelvin-Voigt damping with a window reaching past -1/eta: the real roots of the

@@ -47,6 +47,7 @@ class _Counter:
         return self.real(cfg, gains)
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_resumes_bit_identical(tmp_path, fresh, monkeypatch):
     store = tmp_path / "sweep.zarr"
     real = grid.compute_chunk
@@ -73,6 +74,7 @@ def test_interrupted_sweep_resumes_bit_identical(tmp_path, fresh, monkeypatch):
     assert again.calls == 0
 
 
+@pytest.mark.slow
 def test_chunk_without_digest_is_recomputed(tmp_path, fresh, monkeypatch):
     """Death between a chunk's data (garbage here) and its digest: not trusted."""
     store = tmp_path / "s.zarr"
@@ -95,6 +97,7 @@ def test_chunk_without_digest_is_recomputed(tmp_path, fresh, monkeypatch):
     _same(stability_map(ArmParams.paper(), store=store, **KW), fresh)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damage", ["delete", "flip", "truncate", "digest"])
 def test_damaged_chunk_is_recomputed_and_reported(tmp_path, fresh, damage):
     store = tmp_path / "d.zarr"
@@ -127,6 +130,7 @@ def test_damaged_chunk_is_recomputed_and_reported(tmp_path, fresh, damage):
         assert len(repairs) == 1 and "chunk" in repairs[0]
 
 
+@pytest.mark.slow
 def test_damaged_metadata_names_the_store(tmp_path):
     store = tmp_path / "m.zarr"
     stability_map(ArmParams.paper(), store=store, **KW)
@@ -136,6 +140,7 @@ def test_damaged_metadata_names_the_store(tmp_path):
         stability_map(ArmParams.paper(), store=store, **KW)
 
 
+@pytest.mark.slow
 def test_kill_during_creation_leaves_nothing_half_made(tmp_path, fresh, monkeypatch):
     store = tmp_path / "c.zarr"
     real_rename = os.rename
@@ -155,6 +160,7 @@ def test_kill_during_creation_leaves_nothing_half_made(tmp_path, fresh, monkeypa
     assert not stale.exists()
 
 
+@pytest.mark.slow
 def test_store_refuses_other_inputs(tmp_path):
     store = tmp_path / "s.zarr"
     stability_map(ArmParams.paper(), store=store, **KW)
@@ -162,6 +168,7 @@ def test_store_refuses_other_inputs(tmp_path):
         stability_map(ArmParams.paper(), store=store, **{**KW, "n_modes": 5})
 
 
+@pytest.mark.slow
 def test_netcdf_store(tmp_path, fresh):
     import xarray as xr
 
@@ -172,6 +179,7 @@ def test_netcdf_store(tmp_path, fresh):
     _same(ds, fresh)
 
 
+@pytest.mark.slow
 def test_store_is_an_xarray_dataset(tmp_path, fresh):
     import xarray as xr
 

@@ -166,6 +166,7 @@ def test_chain_limits_closed_forms():
     assert math.isclose(s.real * s.imag, lim["constant"], rel_tol=1e-3)
 
 
+@pytest.mark.slow
 def test_fast_real_roots():
     sig = ALPHA**1.5 / (2 * CK**2)
     for c, sign in ((cfg(), -1), (cfg(k=-K), 1), (cfg(payload_ratio=0.5), -1)):
@@ -208,6 +209,7 @@ def test_kelvin_voigt_real_chains():
     assert math.isclose(A.kv_real_chain(c, 200, "far", method="series"), s, rel_tol=1e-6)
 
 
+@pytest.mark.slow
 def test_loop_gain():
     c = cfg(motor_lag=0.002, viscous_damping=1.0)
     g = A.high_frequency_loop_gain(c)

@@ -87,6 +87,7 @@ def test_open_loop_clamped_free_frequencies():
 # --------------------------------------------------------------------------- #
 # 2. tip mass
 # --------------------------------------------------------------------------- #
+@pytest.mark.slow
 @pytest.mark.parametrize("mu", [0.1, 0.5, 2.0])
 def test_tip_mass_frequency_equation(mu):
     # 1 + cos b cosh b + mu b (cos b sinh b - sin b cosh b) = 0, the classical
@@ -153,6 +154,7 @@ def test_viscous_modes(d):
 # --------------------------------------------------------------------------- #
 # 4. energy identity (sign convention of the control row)
 # --------------------------------------------------------------------------- #
+@pytest.mark.slow
 @pytest.mark.parametrize(("k", "mu"), [(0.85, 0.0), (3.0, 0.0), (0.85, 0.5)])
 def test_energy_identity(k, mu):
     # PDE_SPEC: E = 1/2 int u_t^2 + alpha/2 int u''^2 + m/2 u_t(l)^2 and
@@ -203,6 +205,7 @@ def test_mode_shape_satisfies_boundary_conditions():
 # --------------------------------------------------------------------------- #
 # 5. spectral convergence at the paper values
 # --------------------------------------------------------------------------- #
+@pytest.mark.slow
 def test_spectral_convergence_paper_values():
     ref = collocation_eigenvalues(ALPHA, LENGTH, C, K, K1, K2, n_points=96)
     resolved = collocation_spectrum(ALPHA, LENGTH, C, K, K1, K2)
@@ -242,6 +245,7 @@ def _in_region(s):
     return s[(s.real > x0) & (s.real < x1) & (s.imag > y0) & (s.imag < y1)]
 
 
+@pytest.mark.slow
 def test_delay_continuity_and_newton_residual():
     free = _in_region(collocation_spectrum(ALPHA, LENGTH, C, K, K1, K2))
     assert free.size == 8
@@ -379,6 +383,7 @@ CONFIGS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: ",".join(f"{k}={v}" for k, v in c.items()))
 def test_roots_of_closed_form_characteristic_matrix(cfg):
     s = collocation_spectrum(ALPHA, LENGTH, C, K, K1, K2, **cfg)
@@ -492,6 +497,7 @@ COMPLETE = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("cfg", "expected"), COMPLETE)
 def test_no_eigenvalue_is_missing(cfg, expected):
     # the zeros of the closed-form determinant in REGION, counted by the
@@ -505,6 +511,7 @@ def test_no_eigenvalue_is_missing(cfg, expected):
         assert abs(_krylov_det(x, K, K1, K2, **cfg)[0]) < 1e-6 * near
 
 
+@pytest.mark.slow
 def test_no_eigenvalue_is_missing_with_delay():
     cfg = {"input_delay": 1e-3}
     count = _winding_count(lambda z: _krylov_det(z, K, K1, K2, **cfg), REGION)
@@ -517,6 +524,7 @@ def test_no_eigenvalue_is_missing_with_delay():
 # --------------------------------------------------------------------------- #
 # structure, filter and API
 # --------------------------------------------------------------------------- #
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("gains", "motor", "lag", "n_zero"),
     [
@@ -532,6 +540,7 @@ def test_structural_zeros(gains, motor, lag, n_zero):
     assert np.count_nonzero(np.abs(s) < 1e-9) == n_zero
 
 
+@pytest.mark.slow
 def test_drift_filter_and_sorting():
     raw = collocation_eigenvalues(ALPHA, LENGTH, C, K, K1, K2, n_points=40)
     s = collocation_spectrum(ALPHA, LENGTH, C, K, K1, K2)
