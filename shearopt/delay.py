@@ -281,10 +281,12 @@ def delay_margin(
     omega_max = check.real("omega_max", omega_max, "rad s^-1", lo=0.0, lo_open=True)
     gains = Gains.of(gains)
     p0 = params.replace(input_delay=0.0, voltage_limit=None)
+    verdict = "not exponentially stable"
     if stable is None:
-        stable = _stable_at_zero(p0, gains)
+        verdict = _verdict_at_zero(p0, gains)
+        stable = verdict == "exponentially stable"
     if not stable:
-        return DelayMargin(0.0, float("nan"), [], "not exponentially stable without delay")
+        return DelayMargin(0.0, float("nan"), [], f"{verdict} without delay")
     robust, why = _robust(p0, gains)
     if not robust:
         return DelayMargin(0.0, float("inf"), [], why)
@@ -297,12 +299,17 @@ def delay_margin(
     return DelayMargin(float(tc), float(wc), [(float(a), float(b)) for a, b in cr], "")
 
 
-def _stable_at_zero(p0: ArmParams, gains: Gains) -> bool:
+def _verdict_at_zero(p0: ArmParams, gains: Gains) -> str:
+    """The verdict of the loop without delay ('undecided' possible for a modal one)."""
     if p0.damping_ratio == 0:
         from .spectrum.exact import exact_spectrum
 
-        return exact_spectrum(p0, gains, omega_max=3000.0).exponentially_stable
-    return bool(ModalModel(p0, 24).spectrum(gains).exponentially_stable)
+        return str(exact_spectrum(p0, gains, omega_max=3000.0).verdict)
+    return str(ModalModel(p0, 24).spectrum(gains).verdict)
+
+
+def _stable_at_zero(p0: ArmParams, gains: Gains) -> bool:
+    return _verdict_at_zero(p0, gains) == "exponentially stable"
 
 
 def _robust(p0: ArmParams, gains: Gains) -> tuple[bool, str]:

@@ -220,10 +220,10 @@ def test_kelvin_voigt_accumulation_point():
     assert sp.tail.extra["accumulation_point"] == pytest.approx(-1000.0)
     assert sp.decay_rate <= 1000.0
     assert sp.region[0] == pytest.approx(-999.0)  # the default window stops right of it
-    # asked further left: a disc around -1/eta is excluded, and the overdamped modes'
+    # asked further left: a band around -1/eta is excluded, and the overdamped modes'
     # real roots left of the accumulation point are found
     far = exact_spectrum(p, G, omega_max=2000.0, real_min=-3000.0)
-    assert far.info["excluded_disc"][0] == pytest.approx(-1000.0)
+    assert far.info["excluded_band"][0] == pytest.approx(-1000.0)
     assert np.any(far.real() < -1000.0)
     common = far.values[far.values.real > sp.region[0]]
     np.testing.assert_allclose(np.sort_complex(common), np.sort_complex(sp.values), rtol=1e-12)
@@ -268,7 +268,7 @@ def test_bad_input(call, word):
 def test_kelvin_voigt_real_chains_equal_brute_force_scan(bench_case):
     """Kelvin-Voigt damping with a window reaching past -1/eta: the real roots of the
     window (two chains left of -1/eta, s1 ~ -eta omega_n^2 to -infinity and s2
-    accumulating at -1/eta, outside the excluded disc) are exactly the sign changes of
+    accumulating at -1/eta, outside the excluded band) are exactly the sign changes of
     F in a dense scan (log-spaced in the distance to -1/eta on the left, log-spaced
     from 0 on the right). Random loops of benchmarks/bench_agreement.py (seed
     20261214) that refused before the chains were seeded (count 199 vs 181 found)."""
@@ -282,7 +282,7 @@ def test_kelvin_voigt_real_chains_equal_brute_force_scan(bench_case):
     sp = exact_spectrum(p, g, omega_max=omega_max, real_min=-R)
     assert sp.counted == len(sp)
     loop = Loop.of(p, g)
-    acc, (_, rad) = -1.0 / p.kelvin_voigt, sp.info["excluded_disc"]
+    acc, (_, rad) = -1.0 / p.kelvin_voigt, sp.info["excluded_band"]
     left = acc - np.geomspace(rad, R + acc, 400_000)[::-1]  # -R .. acc - rad
     mid = np.linspace(acc + rad, -1e-7, 400_000)  # right of the disc: nothing real near acc
     right = np.geomspace(1e-7, sp.region[1], 100_000)
@@ -323,3 +323,27 @@ def test_doubtful_values_make_the_verdict_undecided():
     assert sp([-0.5 + 1855j]).verdict == "exponentially stable"  # would not change it
     assert sp([228.0 + 3.1e5j, 228.0 - 3.1e5j]).verdict == "exponentially stable"
     assert sp([0.885 + 1855j], band=None).verdict == "undecided"
+
+
+@pytest.mark.parametrize(
+    "eta, omega_max, real_min",
+    [(1e-5, 1.0, -2e5), (1e-6, 1.0, -2e6), (1e-2, 600.0, -100.5), (1e-2, 600.0, -104.0)],
+)
+def test_kelvin_voigt_windows_past_the_accumulation_point(eta, omega_max, real_min):
+    """Windows reaching past -1/eta keep the band |Re s + 1/eta| <= 0.05/eta out, however
+    thin the strip: a disc of radius 0.5 omega_max (0.2.0) let hundreds of roots closer
+    together than the merge tolerance in (a review found 'counts 403 but 451 found' and
+    a 128 s refusal for the first two), and a real_min inside the disc never subtracted it.
+    The count closes, and the roots right of the band are those of the default window
+    (outside the band)."""
+    p = PAPER.replace(kelvin_voigt=eta)
+    sp = exact_spectrum(p, G, omega_max=omega_max, real_min=real_min)
+    assert sp.counted == len(sp)
+    c, r = sp.info["excluded_band"]
+    assert c == pytest.approx(-1.0 / eta) and r == pytest.approx(0.05 / eta)
+    assert np.all(np.abs(sp.values.real - c) > r)
+    ref = exact_spectrum(p, G, omega_max=omega_max)
+    right = sp.values[sp.values.real > c + r]
+    ref_out = ref.values[ref.values.real > c + r]
+    np.testing.assert_allclose(np.sort_complex(right), np.sort_complex(ref_out), rtol=1e-10)
+    assert sp.decay_rate == pytest.approx(ref.decay_rate, rel=1e-9)

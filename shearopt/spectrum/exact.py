@@ -12,10 +12,10 @@ Completeness, without a guessed window:
    parameters and gains (every sensor, drive, payload, controller, damping model
    and delay). With Kelvin-Voigt damping the left strip holds a real chain going
    to -infinity and the accumulation point -1/eta; there the default window stops
-   0.1 % right of -1/eta (with an explicit real_min further left, a small disc around
-   -1/eta is excluded instead).
+   0.1 % right of -1/eta (with an explicit real_min further left, the band
+   |Re s + 1/eta| <= 0.05/eta is excluded instead; info['excluded_band']).
 2. The zeros inside the rectangle [re_min, re_max] x [-omega_max, omega_max] (minus
-   the disc) are counted by the argument principle on its boundary (sampled so that
+   the band) are counted by the argument principle on its boundary (sampled so that
    beta(s) l moves by at most 0.25 between samples, then adaptively until every
    phase increment is below 0.6 rad, and checked on a grid with every interval
    halved).
@@ -214,23 +214,21 @@ def _count_box(loop: Loop, box: tuple[float, float, float, float], max_step: flo
     return total / (2 * np.pi)
 
 
-def _count_disc(loop: Loop, center: float, radius: float, max_step: float = 0.6) -> float:
-    """Winding number of F around the circle |s - center| = radius (counter-clockwise)."""
-
-    def path(tt: NDArray[Any]) -> ComplexArray:
-        return center + radius * np.exp(2j * np.pi * tt)
-
-    return _phase_walk(loop, path, np.linspace(0.0, 1.0, 4001), max_step) / (2 * np.pi)
-
-
 def _count(
     loop: Loop, box: tuple[float, float, float, float], disc: tuple[float, float] | None
 ) -> int:
-    n = _count_box(loop, box)
+    """Zeros of F in ``box`` outside the excluded band |Re s - c| <= r (``disc`` = (c, r):
+    the Kelvin-Voigt accumulation point and the half-width kept out of the window)."""
+    parts = [box]
     if disc is not None:
         c, r = disc
-        if box[0] < c - r and c + r < box[1] and box[2] < -r and r < box[3]:
-            n -= _count_disc(loop, c, r)
+        b0, b1, i0, i1 = box
+        parts = []
+        if b0 < c - r:
+            parts.append((b0, min(b1, c - r), i0, i1))
+        if b1 > c + r:
+            parts.append((max(b0, c + r), b1, i0, i1))
+    n = sum(_count_box(loop, p) for p in parts if p[1] > p[0])
     out = int(round(n))
     if abs(n - out) > 0.05:
         raise RuntimeError(f"argument principle: winding number {n:.3f} is not an integer")
@@ -278,7 +276,7 @@ def _kelvin_voigt_guesses(loop: Loop, re0: float, disc: tuple[float, float] | No
     a, eta, d, ln = loop.alpha, loop.eta, loop.d, loop.length
     gap = disc[1] if disc is not None else 0.0
     # s1 ~ -eta alpha b reaches re0 at b = |re0| / (eta alpha); s2's distance to -1/eta,
-    # 1 / (eta^3 alpha b), reaches the disc radius at b = 1 / (eta^3 alpha gap)
+    # 1 / (eta^3 alpha b), reaches the band's half-width at b = 1 / (eta^3 alpha gap)
     b_max = max(abs(re0) / (eta * a), 1.0 / (eta**3 * a * gap) if gap > 0 else 0.0)
     n_max = int(math.ceil(b_max**0.25 * ln / math.pi)) + 2
     if n_max > 200_000:
@@ -321,7 +319,7 @@ def _clean(
     re0, re1, im0, im1 = box
     inside = (roots.imag >= im0) & (roots.imag <= im1) & (roots.real >= re0) & (roots.real <= re1)
     if disc is not None:
-        inside &= np.abs(roots - disc[0]) > disc[1]
+        inside &= np.abs(roots.real - disc[0]) > disc[1]
     roots = roots[inside & np.isfinite(roots)]
     roots = np.where(
         np.abs(roots.imag) <= 1e-9 * np.maximum(np.abs(roots), 1.0), roots.real + 0j, roots
@@ -399,6 +397,8 @@ def _search(
     pts = [complex(re0 + a * (re1 - re0), im0 + b * (im1 - im0)) for a in xs for b in xs]
     roots, last = _newton(loop, np.array(pts), rtol)
     ok = (last <= 1e-8 * np.maximum(np.abs(roots), 1.0)) & np.isfinite(roots) & _inside(roots, box)
+    if disc is not None:
+        ok &= np.abs(roots.real - disc[0]) > disc[1]
     new: list[complex] = []
     for r, st in zip(roots[ok], last[ok]):
         # the same root when closer than its own Newton uncertainty allows
@@ -487,12 +487,14 @@ def exact_spectrum(
     if loop.eta > 0:
         # Kelvin-Voigt: s = -1/eta is an accumulation point, and left of it a chain of
         # real roots goes to -infinity. The default window stops 0.1 % right of it (the
-        # roots near it come from the left); a real_min further left keeps a small disc
+        # roots near it come from the left); a real_min further left keeps a band
         # around it out of the window.
         acc = -1.0 / loop.eta
         default_min = acc * (1.0 - 1e-3)
         if real_min is not None and real_min < acc:
-            disc = (acc, min(0.05 / loop.eta, 0.5 * omega_max))
+            # a vertical band |Re s + 1/eta| <= 0.05/eta is kept out (the roots there
+            # crowd ever closer to -1/eta: closer than any tolerance, whatever the strip)
+            disc = (acc, 0.05 / loop.eta)
     else:
         default_min = -ff.radius
     re0 = default_min if real_min is None else check.real("real_min", real_min, "s^-1")
@@ -549,7 +551,7 @@ def exact_spectrum(
             "left_bounded": ff.left_bounded,
         },
         "proven_complete": bool(proven),
-        "excluded_disc": disc,
+        "excluded_band": disc,
         "zeros_at_origin": n_zero,
     }
     return Spectrum(
