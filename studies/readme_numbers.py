@@ -126,22 +126,12 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
         f"{'; '.join(fragile)}. Tolerated: {'; '.join(robust_delay)}.",
     ]
     if tests:
-        _, t_tests = _timed(
-            lambda: subprocess.run(
-                [sys.executable, "-m", "pytest", "-q", "-n", "2"],
-                cwd=ROOT,
-                check=True,
-                capture_output=True,
-            )
-        )
-        _, t_fast = _timed(
-            lambda: subprocess.run(
-                [sys.executable, "-m", "pytest", "-q", "-m", "not slow"],
-                cwd=ROOT,
-                check=True,
-                capture_output=True,
-            )
-        )
+
+        def pytest(*args: str) -> float:
+            cmd = [sys.executable, "-m", "pytest", "-q", *args]
+            return _timed(lambda: subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True))[1]
+
+        t_tests, t_fast = pytest("-n", "2"), pytest("-m", "not slow")
         lines.append(
             f"- The README's test command (the whole suite, 2 workers): {t_tests:.0f} s; the "
             f'inner loop `python -m pytest -q -m "not slow"` (serial): {t_fast:.0f} s.'

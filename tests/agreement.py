@@ -105,6 +105,27 @@ def _dist(a: np.ndarray, b: np.ndarray, floor: float) -> float:
     return float(d.max())
 
 
+def oracle_spectrum(p: ArmParams, g: Gains, n_points: int = 40) -> np.ndarray:
+    """The collocation oracle's eigenvalues of this loop (its own argument list)."""
+    return collocation_spectrum(
+        p.alpha,
+        p.length,
+        p.servo_gain,
+        g.k,
+        g.k1,
+        g.k2,
+        sensor=p.sensor,
+        gauge_spacing=p.gauge_spacing,
+        controller=p.controller,
+        motor=p.motor,
+        motor_lag=p.motor_lag,
+        payload_ratio=p.payload_ratio,
+        viscous_damping=p.viscous_damping,
+        kelvin_voigt=p.kelvin_voigt,
+        n_points=n_points,
+    )
+
+
 def compare(p: ArmParams, g: Gains, fem: bool = True) -> Agreement:
     """Exact vs collocation vs modal (N = 32) vs FEM (64 elements) on one loop."""
     om0 = math.sqrt(p.alpha) / p.length**2
@@ -125,23 +146,7 @@ def compare(p: ArmParams, g: Gains, fem: bool = True) -> Agreement:
             keep &= np.abs(v + 1.0 / p.kelvin_voigt) > 0.3 / p.kelvin_voigt
         return v[keep]
 
-    col = collocation_spectrum(
-        p.alpha,
-        p.length,
-        p.servo_gain,
-        g.k,
-        g.k1,
-        g.k2,
-        sensor=p.sensor,
-        gauge_spacing=p.gauge_spacing,
-        controller=p.controller,
-        motor=p.motor,
-        motor_lag=p.motor_lag,
-        payload_ratio=p.payload_ratio,
-        viscous_damping=p.viscous_damping,
-        kelvin_voigt=p.kelvin_voigt,
-        n_points=40,
-    )
+    col = oracle_spectrum(p, g)
     floor = 1e-3 * om0
     exw = window(ex.values, 0.9 * radius)
     out = Agreement()

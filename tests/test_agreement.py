@@ -7,8 +7,7 @@ import pytest
 
 from shearopt import exact_spectrum
 
-from .agreement import compare, random_case
-from .oracle.collocation import collocation_spectrum
+from .agreement import compare, oracle_spectrum, random_case
 
 SEED = 20261214
 N_CASES = 24
@@ -91,23 +90,7 @@ def test_default_window_counts_close_with_kelvin_voigt(i):
     omega_max = 1.2 * om0 * (4.5 * np.pi) ** 2
     ex = exact_spectrum(p, g, omega_max=omega_max)
     assert ex.counted == len(ex)
-    col = collocation_spectrum(
-        p.alpha,
-        p.length,
-        p.servo_gain,
-        g.k,
-        g.k1,
-        g.k2,
-        sensor=p.sensor,
-        gauge_spacing=p.gauge_spacing,
-        controller=p.controller,
-        motor=p.motor,
-        motor_lag=p.motor_lag,
-        payload_ratio=p.payload_ratio,
-        viscous_damping=p.viscous_damping,
-        kelvin_voigt=p.kelvin_voigt,
-        n_points=40,
-    )
+    col = oracle_spectrum(p, g)
     low = ex.values[np.abs(ex.values) <= 100 * om0]
     d = np.abs(low[:, None] - col[None, :]).min(axis=1) / np.maximum(np.abs(low), 1e-3 * om0)
     assert d.max() < 1e-8
