@@ -17,6 +17,7 @@ import tempfile
 import time
 
 import numpy as np
+from _timing import best
 
 MEM = """
 import resource, sys, numpy as np
@@ -27,15 +28,6 @@ stability_map(ArmParams.paper(), k=np.linspace(0.05, 5, n // nk1), k1=np.linspac
               k2=[0.5], n_modes=8, store=sys.argv[1], executor="serial", progress=False)
 print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
 """
-
-
-def _best(fn, repeat: int = 3) -> float:
-    out = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return min(out)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     for n in ns_:
         cfg = MapConfig(p, n, True, None, False)
         compute_chunk(cfg, g[:4])  # build and cache the model
-        t = _best(lambda cfg=cfg: compute_chunk(cfg, g), 2)
+        t = best(lambda cfg=cfg: compute_chunk(cfg, g), 2)
         rates.append(g.shape[0] / t)
         print(f"map kernel, N = {n:3d}: {rates[-1]:8.0f} points/s")
     slope = np.polyfit(np.log(ns_), np.log(1.0 / np.array(rates)), 1)[0]
@@ -68,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     oms = (1e3, 1e4, 3e4) if ns.quick else (1e3, 3e3, 1e4, 3e4, 1e5)
     ts = []
     for om in oms:
-        ts.append(_best(lambda om=om: exact_spectrum(p, gg, omega_max=om), 2))
+        ts.append(best(lambda om=om: exact_spectrum(p, gg, omega_max=om), 2))
         print(f"exact_spectrum, omega_max = {om:8.0f} rad/s: {ts[-1]:.3f} s")
     print(f"  time grows like omega_max^{np.polyfit(np.log(oms), np.log(ts), 1)[0]:.2f}")
     # (3) gains design against the number of scenarios

@@ -11,19 +11,11 @@ import sys
 import time
 
 import numpy as np
+from _timing import best
 
 from shearopt import ArmParams
 from shearopt.maps import stability_map
 from shearopt.model import ModalModel
-
-
-def _best(fn, repeat: int = 3) -> float:
-    out = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return min(out)
 
 
 def main(argv=None) -> int:
@@ -39,7 +31,7 @@ def main(argv=None) -> int:
     npts = k.size * k1.size
     # the model is built once per process (cached); time the sweep itself, best of 3
     stability_map(p, k=k[:2], k1=k1, k2=k2, n_modes=n_modes, executor="serial", progress=False)
-    t_map = _best(
+    t_map = best(
         lambda: stability_map(
             p, k=k, k1=k1, k2=k2, n_modes=n_modes, executor="serial", progress=False
         )
@@ -48,7 +40,7 @@ def main(argv=None) -> int:
     m0, mg, mq = ModalModel(p, n_modes, residual=True).gain_polynomial()
     G = np.stack(np.meshgrid(k, k1, k2, indexing="ij"), -1).reshape(-1, 3)
     mats = m0[None] + np.einsum("pi,ijk->pjk", G, mg) + np.einsum("pi,pj,ijkl->pkl", G, G, mq)
-    t_floor = _best(lambda: np.linalg.eigvals(mats))
+    t_floor = best(lambda: np.linalg.eigvals(mats))
     rows = [
         ("stability_map (serial, 1 core)", npts / t_map),
         ("np.linalg.eigvals on prebuilt stack", npts / t_floor),

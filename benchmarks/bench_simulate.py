@@ -8,21 +8,13 @@ import sys
 import time
 
 import numpy as np
+from _timing import best
 from scipy.integrate import solve_ivp
 
 from shearopt import ArmParams, Gains, ModalModel
 from shearopt.references import Circle
 from shearopt.sampled import held_plant
 from shearopt.simulate import simulate, simulate_xy
-
-
-def best(fn, repeat=7):
-    out = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return min(out)
 
 
 def main() -> int:
@@ -33,8 +25,12 @@ def main() -> int:
     rx, ry = Circle(axis="x"), Circle(axis="y")
     simulate_xy(p, g, rx, ry, 6.0, sample_time=0.008, plant=hp, dt=0.008)
     t_setup = time.perf_counter() - t_setup
-    t_samples = best(lambda: simulate_xy(p, g, rx, ry, 6.0, sample_time=0.008, plant=hp, dt=0.008))
-    t_fine = best(lambda: simulate_xy(p, g, rx, ry, 6.0, sample_time=0.008, plant=hp, dt=0.001))
+    t_samples = best(
+        lambda: simulate_xy(p, g, rx, ry, 6.0, sample_time=0.008, plant=hp, dt=0.008), repeat=7
+    )
+    t_fine = best(
+        lambda: simulate_xy(p, g, rx, ry, 6.0, sample_time=0.008, plant=hp, dt=0.001), repeat=7
+    )
     # continuous loop: shearopt's exact FOH stepping vs scipy solve_ivp on the same A, B
     m = ModalModel(p, 16)
     lin = m.linearize(g)
