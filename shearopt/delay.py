@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq
 
 from . import _validate as check
 from .model import ModalModel
@@ -229,21 +230,25 @@ class DelayMargin:
     reason: str = ""
 
 
+_EPS = float(np.finfo(float).eps)
+
+
 def _crossings(params: ArmParams, gains: Gains, w: Array, lw: Array) -> list[tuple[float, float]]:
     mag = np.abs(lw) - 1.0
     idx = np.flatnonzero(np.sign(mag[1:]) != np.sign(mag[:-1]))
     out = []
+
+    def excess(x: float) -> float:  # |L(i omega)| - 1 at omega = e^x, smooth in x
+        return float(np.abs(loop_gain(params, gains, np.array([1j * math.exp(x)])))[0] - 1.0)
+
     for i in idx:
-        a, b = w[i], w[i + 1]
-        fa = mag[i]
-        for _ in range(50):
-            mid = math.sqrt(a * b)
-            fm = float(np.abs(loop_gain(params, gains, np.array([1j * mid])))[0] - 1.0)
-            if np.sign(fm) == np.sign(fa):
-                a, fa = mid, fm
-            else:
-                b = mid
-        wc = math.sqrt(a * b)
+        # Brent's method in ln omega to 1e-14 relative (about 8 evaluations of L where
+        # the former 50-step bisection took 50)
+        xa, xb = math.log(w[i]), math.log(w[i + 1])
+        if excess(xa) * excess(xb) < 0:
+            wc = math.exp(brentq(excess, xa, xb, xtol=1e-14, rtol=4 * _EPS))
+        else:  # |L| = 1 at a grid point (to round-off): that point is the crossing
+            wc = float(w[i] if abs(mag[i]) <= abs(mag[i + 1]) else w[i + 1])
         lc = complex(loop_gain(params, gains, np.array([1j * wc]))[0])
         # e^{-i w tau} L = -1  <=>  w tau = arg(-L) (mod 2 pi): the phase margin over w
         phi = float(np.angle(-lc)) % (2 * np.pi)
@@ -441,13 +446,18 @@ def delay_margin_map(
 # ---------------------------------------------------------------------- small delays
 def _max_re_with_delay(params: ArmParams, gains: Gains, tau: float) -> tuple[float, complex]:
     """The largest real part over the spectrum with input delay tau, in a window that
-    reaches 30 / tau (where delay-driven roots appear), and its root."""
+    reaches 30 / tau (where delay-driven roots appear), and its root. [s^-1]"""
     p = params.replace(input_delay=float(tau))
     omega = min(max(30.0 / tau, 3000.0), 4e5)
     if p.damping_ratio == 0:
         from .spectrum.exact import exact_spectrum
 
-        sp = exact_spectrum(p, gains, omega_max=omega, tail=False)
+        # The largest real part needs only the roots right of some line: a window that
+        # stops at Re s = -50 1/s is counted by the argument principle like the full
+        # one, at a tenth of the cost. If it holds no root, the full window decides.
+        sp = exact_spectrum(p, gains, omega_max=omega, real_min=-50.0, tail=False)
+        if not np.any(np.abs(sp.values) > 1e-8):
+            sp = exact_spectrum(p, gains, omega_max=omega, tail=False)
     else:
         n = int(min(120, max(24, math.sqrt(omega / math.sqrt(p.alpha)) * p.length / math.pi + 4)))
         sp = modal_delay_spectrum(ModalModel(p, n), gains)

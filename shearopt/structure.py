@@ -25,9 +25,10 @@ eigensolver on matrices of norm 1e10-1e14 is not (the slow PI root), and both
 give the poles of the open loop, so the eigenvalues are the roots of
 p(s) = prod (s - pole_i) D(s). The map kernel (:mod:`shearopt.maps.kernel`)
 uses D to polish the dense eigenvalues (Newton on D_N) and to resolve them
-(Newton on D_2N, the drift ratio). Finding all roots from D alone, by
-Aberth-Ehrlich iterations (D. A. Bini, L. Robol, J. Comput. Appl. Math. 272,
-2014), is not implemented.
+(Newton on D_2N, the drift ratio). All roots from D alone, by Aberth-Ehrlich
+iterations (D. A. Bini, L. Robol, J. Comput. Appl. Math. 272, 2014) with
+continuation over the grid and a dense fallback per point, are the map's
+``kernel="structured"`` (:mod:`shearopt.maps.aberth`).
 """
 
 from __future__ import annotations
@@ -266,6 +267,12 @@ def _solve_small(a: Array, b: Array) -> Array:
             return out
 
 
+#: roots evaluated per call of ``fn.value`` in :func:`newton_batch`: the per-mode
+#: temporaries of a block stay in cache (the whole batch at once made the sampled
+#: map's polishing memory-bound, measured 2-3x slower at 137k roots x 32 modes)
+NEWTON_BLOCK = 1024
+
+
 def newton_batch(
     fn: Any, x0: Array, gains: Array, iterations: int = 12, rtol: float = 1e-14
 ) -> tuple[Array, Array]:
@@ -286,8 +293,11 @@ def newton_batch(
         for _ in range(iterations):
             if act.size == 0:
                 break
-            f, df = fn.value(flat[act][:, None], gains[g_rows[act]], derivative=True)
-            step = (f / df)[:, 0]
+            step = np.empty(act.size, dtype=complex)
+            for j in range(0, act.size, NEWTON_BLOCK):
+                blk = act[j : j + NEWTON_BLOCK]
+                f, df = fn.value(flat[blk][:, None], gains[g_rows[blk]], derivative=True)
+                step[j : j + blk.size] = (f / df)[:, 0]
             fin = np.isfinite(step)
             last[act] = np.where(fin, np.abs(step), np.inf)
             flat[act[fin]] -= step[fin]

@@ -71,7 +71,10 @@ def test_points_inside_bounds_are_stable(which):
     assert bad.size < 0.05 * go.shape[0]
     for i in bad:
         g = Gains(*go[i])
-        exact_stable = exact_spectrum(p, g, omega_max=3000.0).abscissa < 0
+        # only the sign of the abscissa matters: the roots right of Re s = -50 1/s decide
+        # it (none there: every root lies further left, stable)
+        sp = exact_spectrum(p, g, omega_max=3000.0, real_min=-50.0)
+        exact_stable = sp.values.size == 0 or sp.abscissa < 0
         assert exact_stable == bool(st[i]), f"map and exact spectrum disagree at {g}"
 
 

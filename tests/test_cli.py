@@ -67,6 +67,23 @@ def test_map_command(tmp_path, capsys):
     assert d["points"] == 8 and (tmp_path / "map.nc").exists() and (tmp_path / "map.png").exists()
 
 
+def test_map_command_structured_kernel_gives_the_dense_map(tmp_path, capsys):
+    """--kernel structured: the same verdicts as the dense kernel (the kernels' roots are
+    compared point by point in tests/test_aberth.py)."""
+    argv = ["map", "--k", "0.2:2:4", "--k1", "40,79.2", "--k2", "0.5", "--n-modes", "6"]
+    argv += ["--serial", "--no-progress", "--json"]
+    out = {}
+    for kern in ("dense", "structured"):
+        assert main([*argv, "--kernel", kern, "--out", str(tmp_path / kern)]) == 0
+        capsys.readouterr()
+        import xarray as xr
+
+        with xr.open_dataset(tmp_path / kern / "map.nc") as ds:
+            out[kern] = ds.load()
+    assert (out["dense"].stable.values == out["structured"].stable.values).all()
+    assert np.allclose(out["dense"].decay_rate, out["structured"].decay_rate, rtol=1e-9)
+
+
 def test_help_shows_defaults_and_units():
     text = build_parser()._subparsers._group_actions[0].choices["spectrum"].format_help()
     assert "(default: 78.91)" in text and "[N m^3/kg]" in text
@@ -106,9 +123,24 @@ BAD = [
 ]
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("argv,word", BAD)
-def test_bad_input_one_line_exit_2(argv, word):
+def test_bad_input_one_line_exit_2(argv, word, capsys):
+    """In this process (what ``python -m shearopt`` runs; the subprocess test below checks
+    the real process for a few of them): exit 2 and one line on stderr naming the option."""
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        rc = exc.code
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("shearopt: error:"), err
+    assert word in lines[0], lines[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("argv,word", [BAD[2], BAD[19], BAD[28]])
+def test_bad_input_one_line_exit_2_in_a_process(argv, word):
     proc = subprocess.run(
         [sys.executable, "-m", "shearopt", *argv], capture_output=True, text=True, timeout=60
     )

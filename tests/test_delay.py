@@ -1,6 +1,7 @@
 """Input delay: the modal delay spectrum (pseudospectral generator) and the sampled loop
-against the exact delayed characteristic function, delay margins against root-tracking
-bisection, and the small-delay verdicts against closed forms and root tracking."""
+against the exact delayed characteristic function, delay margins against the zero
+crossing of the exact spectral abscissa in tau_d, and the small-delay verdicts against
+closed forms and root tracking."""
 
 import math
 
@@ -67,21 +68,21 @@ def test_sampled_fractional_delay_converges_to_the_continuous_delay():
     assert errs[-1] < 1e-3
 
 
-def _bisect_tau(p, g, lo, hi, omega_max):
-    def unstable(t):
-        return (
-            exact_spectrum(p.replace(input_delay=t), g, omega_max=omega_max, tail=False).abscissa
-            > 0
-        )
+def _root_tracking_tau(p, g, lo, hi, omega_max):
+    """The delay at which the exact spectral abscissa crosses zero: Brent's method on
+    abscissa(tau_d), continuous in tau_d, bracketed by a stable and an unstable delay.
+    The window stops at Re s = -50 1/s: only the roots near the axis decide, and the
+    argument principle still counts every root right of that line below omega_max."""
+    from scipy.optimize import brentq
 
-    assert not unstable(lo) and unstable(hi)
-    for _ in range(30):
-        mid = 0.5 * (lo + hi)
-        if unstable(mid):
-            hi = mid
-        else:
-            lo = mid
-    return 0.5 * (lo + hi)
+    def abscissa(t):
+        sp = exact_spectrum(
+            p.replace(input_delay=t), g, omega_max=omega_max, real_min=-50.0, tail=False
+        )
+        return sp.abscissa
+
+    assert abscissa(lo) < 0 < abscissa(hi)
+    return brentq(abscissa, lo, hi, xtol=1e-10 * hi, rtol=1e-10)
 
 
 @pytest.mark.slow
@@ -89,13 +90,13 @@ def _bisect_tau(p, g, lo, hi, omega_max):
     "params,omega_max",
     [(LAG_VISC, 60.0), (PAPER.replace(kelvin_voigt=1e-4), 1500.0)],
 )
-def test_delay_margin_equals_root_tracking_bisection(params, omega_max):
-    """tau* from the crossing frequencies of the loop gain against a bisection on tau_d
-    of the sign of the exact spectral abscissa."""
+def test_delay_margin_equals_root_tracking(params, omega_max):
+    """tau* from the crossing frequencies of the loop gain against the delay at which the
+    exact spectral abscissa (argument-principle count, no loop gain) crosses zero."""
     dm = delay_margin(params, G, omega_max=1e5)
     assert 0 < dm.margin < 1.0 and dm.crossing_frequency < omega_max
     # (stability can switch back at larger delays: bracket just past tau*)
-    tau = _bisect_tau(params, G, 0.5 * dm.margin, 1.05 * dm.margin, omega_max)
+    tau = _root_tracking_tau(params, G, 0.5 * dm.margin, 1.05 * dm.margin, omega_max)
     assert tau == pytest.approx(dm.margin, rel=1e-6)
 
 

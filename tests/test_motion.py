@@ -30,7 +30,12 @@ T = 0.008
 
 @pytest.fixture(scope="module")
 def designs():
-    return {m: design_motion(method=m, quick=True) for m in ("gains", "zv", "shaped")}
+    # the shaper and the shaped reference on the gains design's gains (what they would
+    # design for themselves with gains=None, computed once; as `shearopt reproduce` does)
+    out = {"gains": design_motion(method="gains", quick=True)}
+    for m in ("zv", "shaped"):
+        out[m] = design_motion(method=m, quick=True, gains=out["gains"].gains)
+    return out
 
 
 def test_methods_listed():

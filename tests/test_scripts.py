@@ -155,16 +155,36 @@ def test_explore_notebook_executes(tmp_path):
 
 
 @pytest.mark.slow
-def test_claims_study_and_cli(tmp_path, capsys):
+def test_claims_study_and_cli(tmp_path, capsys, monkeypatch):
+    """The study and the CLI around the claims: both print/write all ten, computed once
+    here (each claim's numbers are checked in test_claims.py, and the whole list again by
+    test_reproduce_quick)."""
+    import shearopt.validate as validate
+
+    real = validate.claims
+    calls = []
+
+    def once(quick=False):
+        calls.append(quick)
+        if len(calls) == 1:
+            once.result = real(quick)
+        return once.result
+
+    monkeypatch.setattr(validate, "claims", once)
     mod = _load(ROOT / "studies" / "claims.py")
     assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "claims.json").read_text())
     assert [d["verdict"] for d in data][4] == "refuted"  # lambda1 = 246.74
+    # a second run reads the study's cache, computing nothing
+    assert mod.main(["--quick", "--out", str(tmp_path)]) == 0
+    assert calls == [True]
     from shearopt.cli import main
 
     capsys.readouterr()
     assert main(["validate", "--quick", "--json"]) == 0
-    assert len(json.loads(capsys.readouterr().out)) == 10
+    assert calls == [True, True]
+    printed = json.loads(capsys.readouterr().out)
+    assert len(printed) == 10 and printed[4]["verdict"] == "refuted"
 
 
 @pytest.mark.slow

@@ -35,6 +35,14 @@ def add(sub: Any) -> None:
     o.add_modes(p)
     p.add_argument("--store", default=None, help="zarr store (.zarr or .nc) for a resumable sweep")
     p.add_argument("--serial", action="store_true", help="no worker processes")
+    p.add_argument(
+        "--kernel",
+        choices=("dense", "structured"),
+        default="dense",
+        help="N-mode eigenvalues by dense eigvals, or by Aberth-Ehrlich iterations on the "
+        "loop function with continuation over the grid and a dense fallback per point "
+        "(fastest with numba: pip install 'shearopt[fast]')",
+    )
     o.add_output(p, out="shearopt-map", progress=True)
     p.set_defaults(func=run)
 
@@ -66,6 +74,7 @@ def run(ns: argparse.Namespace) -> int:
         store=ns.store,
         progress=not ns.no_progress,
         executor="serial" if ns.serial else None,
+        kernel=ns.kernel,
     )
     if ns.var == "delay_margin":
         from ..delay import delay_margin_map

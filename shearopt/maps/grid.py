@@ -39,7 +39,7 @@ from ..bounds import bounds_hold
 from ..modes import first_eigenvalue
 from ..params import PAPER_LAMBDA1, ArmParams
 from ..resources import check_memory
-from .kernel import REASONS, VARIABLES, MapConfig, compute_chunk
+from .kernel import KERNELS, REASONS, VARIABLES, MapConfig, compute_chunk
 from .store import MapStore, store_paths
 
 __all__ = ["stability_map"]
@@ -97,6 +97,7 @@ def stability_map(
     progress: bool = True,
     chunk_size: int = 2048,
     check_modes: int | None = None,
+    kernel: str = "dense",
 ) -> xr.Dataset:
     """Stability, decay rate and least-damped mode over a grid of gains.
 
@@ -130,6 +131,12 @@ def stability_map(
         Points per chunk (about). [-]
     check_modes : int, optional
         Modes of the second resolution that decides ``converged``; default 2 N. [-]
+    kernel : {'dense', 'structured'}
+        How each point's N-mode eigenvalues are found: batched dense ``eigvals`` of
+        the closed-loop matrices, or Aberth-Ehrlich iterations on the structured loop
+        function, warm-started along the chunk's grid, with a dense fallback at every
+        point that fails its check (:mod:`shearopt.maps.aberth`; fast with numba
+        installed). The verdicts agree; the values to round-off. [-]
 
     Returns
     -------
@@ -148,6 +155,7 @@ def stability_map(
     chunk_size = check.integer("chunk_size", chunk_size, lo=1, hi=10_000_000)
     residual = check.flag("residual", residual)
     delay = check.flag("delay", delay)
+    kernel = check.choice("kernel", kernel, KERNELS)
     ks = check.axis("k", k, "V m^2", max_size=MAX_AXIS)
     k1s = check.axis("k1", k1, "V m^-1", max_size=MAX_AXIS)
     k2s = check.axis("k2", k2, "V m^-1 s^-1", max_size=MAX_AXIS)
@@ -208,6 +216,8 @@ def stability_map(
             "res": residual,
             "delay": delay,
             "chunks": chunks,
+            # the structured kernel's values differ from dense ones at round-off
+            **({"kernel": kernel} if kernel != "dense" else {}),
         }
     )
     t_vals = [fixed.get("sample_time")] if "sample_time" not in coords else list(t_axis)  # type: ignore[arg-type]
@@ -228,6 +238,7 @@ def stability_map(
             None if t is None else float(t),
             delay,
             check_modes,
+            kernel=kernel,
         )
 
     grid = tuple(-(-s // c) for s, c in zip(sizes, chunks))

@@ -46,6 +46,9 @@ from ..structure import ContinuousLoop, SampledLoopFunction, newton_batch
 
 __all__ = ["MapConfig", "compute_chunk", "map_point", "VARIABLES", "REASONS"]
 
+#: root kernels of MapConfig.kernel
+KERNELS = ("dense", "structured")
+
 #: Absolute decay-rate tolerance of ``stable``. [s^-1]
 TOLERANCE = 1e-9
 
@@ -80,6 +83,16 @@ class MapConfig:
     delay: bool
     check_modes: int | None = None  # second resolution (default 2 N)
     drift_tol: float = 1e-6
+    #: how the N-mode eigenvalues are found: "dense" (batched eigvals of the closed-loop
+    #: matrices) or "structured" (Aberth-Ehrlich on the loop function with continuation
+    #: over the chunk and a dense fallback per point, :mod:`shearopt.maps.aberth`)
+    kernel: str = "dense"
+
+    def __post_init__(self) -> None:
+        if self.kernel not in KERNELS:
+            raise ValueError(
+                f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {self.kernel!r}"
+            )
 
     @property
     def n_check(self) -> int:
@@ -250,10 +263,17 @@ def compute_chunk(
     cfg: MapConfig, gains: NDArray[Any], roots: Any = None
 ) -> dict[str, NDArray[Any]]:
     """Evaluate one chunk: gains of shape (n_pts, 3) = (k, k1, k2). ``roots`` may supply
-    the N-mode eigenvalues (the structured kernel); else dense eigvals."""
+    the N-mode eigenvalues; else ``cfg.kernel`` decides: dense eigvals, or the
+    structured kernel (:func:`shearopt.maps.aberth.structured_roots`, continuation
+    along the chunk's grid, dense fallback per point)."""
     gains = np.asarray(gains, dtype=float)
     pr = prepare(cfg)
-    if roots is None:
+    if roots is None and cfg.kernel == "structured":
+        from .aberth import structured_roots
+
+        sr = structured_roots(cfg, gains)
+        ev, ok = sr.roots, sr.ok
+    elif roots is None:
         ev, ok = _eigvals(cfg, gains)
     else:
         ev = np.asarray(roots, dtype=complex)

@@ -157,11 +157,21 @@ def _cut_by_function(f: Array) -> tuple[Array, Array]:
     return s[1:, :] != s[:-1, :], s[:, 1:] != s[:, :-1]
 
 
-def _verdict(params: ArmParams, g: Gains, omega_max: float) -> tuple[bool, float]:
+#: left edge of the window of the per-region exact spectra [s^-1]
+VERDICT_REAL_MIN = -1.0
+
+
+def _verdict(params: ArmParams, g: Gains, omega_max: float) -> bool:
+    """Exponential stability of the PDE loop at g, from an exact spectrum of the window
+    Re s >= -1 1/s, |Im s| <= omega_max (the argument principle counts every root there)
+    and the tail law beyond omega_max. The roots left of the window cannot decide the
+    verdict (their decay rate is at least 1 1/s), so it equals that of the full window,
+    at a fraction of the cost; the decay rate it implies is not the loop's (a window
+    without roots leaves the tail's), and it is not returned."""
     from ..spectrum.exact import exact_spectrum
 
-    sp = exact_spectrum(params, g, omega_max=omega_max)
-    return bool(sp.exponentially_stable), float(sp.decay_rate)
+    sp = exact_spectrum(params, g, omega_max=omega_max, real_min=VERDICT_REAL_MIN)
+    return bool(sp.exponentially_stable)
 
 
 def exact_stable_map(
@@ -272,7 +282,7 @@ def exact_stable_map(
         n_exact += 1
         exact_pt[i, j] = True
         try:
-            return _verdict(params, gains_at(i, j), spectrum_omega_max)[0]
+            return _verdict(params, gains_at(i, j), spectrum_omega_max)
         except (ValueError, RuntimeError, ArithmeticError):
             return False  # no exact spectrum (e.g. k = 0: the fast root is at infinity)
 

@@ -277,41 +277,52 @@ def _dispersion(loop: Loop, beta: NDArray[Any], guess: NDArray[Any]) -> NDArray[
 
 
 def _chain_ab(loop: Loop, beta: NDArray[Any], s: NDArray[Any]) -> tuple[NDArray[Any], ...]:
-    """(a, b) with the leading-order equation a e^{i beta l} + b e^{-i beta l} = 0."""
+    """(a, b) with the leading-order equation a e^{i beta l} + b e^{-i beta l} = 0.
+
+    a and b are the determinants of the 5 x 5 boundary system (columns: the growing,
+    decaying and two oscillatory exponentials, then the cart) with the tip rows keeping
+    the growing column and one oscillatory column (i beta for a, -i beta for b). The
+    root rows have no growing column and the tip rows only those two, so the Laplace
+    expansion along the tip rows reduces each determinant to 2 x 2 ones:
+    det = (-1)^(5 + c) det(tip rows; columns 0, c) det(root rows w, w', signal;
+    the other two columns and the cart)."""
     length, mt, eps = loop.length, loop.tip_mass, loop.eps
     rho = np.stack([beta, -beta, 1j * beta, -1j * beta], axis=-1)
     lam, stiff = loop.inertia(s)[..., None], loop.stiffness(s)[..., None]
     P, G = loop.row(s)
+    root_keep = np.array([0.0, 1.0, 1.0, 1.0])  # no growing column at the root
+    r0 = np.array([length, 0.0, 0.0, 0.0])
 
     def at(r: float, der: int, keep: NDArray[Any]) -> NDArray[Any]:
         # growing column normalised at l: e^{beta (r - l)}; others at 0: e^{rho r}
-        r0 = np.array([length, 0.0, 0.0, 0.0])
         return rho**der * np.exp(rho * (r - r0)) * keep
 
+    e0 = np.exp(rho * (0.0 - r0)) * root_keep
+    w0 = e0  # w(0)
+    w1 = rho * e0  # w'(0)
+    if loop.signal == "shear":
+        sig = rho**3 * e0
+    elif loop.signal == "strain":
+        sig = rho**2 * e0
+    else:
+        sig = (at(eps, 2, np.ones(4)) - rho**2 * e0) / eps
+        sig[..., 0] = 0.0  # e^{beta (eps - l)}: of order e^{-beta l}
+    sig = G[..., None] * sig
+    # tip rows without the e^{+-i beta l} factors of the oscillatory columns
+    et = np.exp(rho * (length - np.array([length, 0.0, length, length])))
+    tipb = rho**2 * et
+    tipf = (stiff * rho**3 - mt * lam) * et
+
+    def det_root(j1: int, j2: int) -> NDArray[Any]:
+        # rows (w, w', signal) on columns (j1, j2, cart): the cart column is (-1, 0, P)
+        m12 = w1[..., j1] * sig[..., j2] - w1[..., j2] * sig[..., j1]
+        m01 = w0[..., j1] * w1[..., j2] - w0[..., j2] * w1[..., j1]
+        return -m12 + P * m01
+
     out = []
-    for tip_osc in ((1.0, 0.0), (0.0, 1.0)):  # which oscillatory column the tip keeps
-        m = np.zeros(s.shape + (5, 5), dtype=complex)
-        root_keep = np.array([0.0, 1.0, 1.0, 1.0])  # no growing column at the root
-        tip_keep = np.array([1.0, 0.0, tip_osc[0], tip_osc[1]])  # no decaying at the tip
-        m[..., 0, :4] = at(0.0, 0, root_keep)
-        m[..., 0, 4] = -1.0
-        m[..., 1, :4] = at(0.0, 1, root_keep)
-        if loop.signal == "shear":
-            sig = at(0.0, 3, root_keep)
-        elif loop.signal == "strain":
-            sig = at(0.0, 2, root_keep)
-        else:
-            sig = (at(eps, 2, np.array([1.0, 1.0, 1.0, 1.0])) - at(0.0, 2, root_keep)) / eps
-            sig[..., 0] = 0.0  # e^{beta (eps - l)}: of order e^{-beta l}
-        m[..., 4, :4] = G[..., None] * sig
-        m[..., 4, 4] = P
-        # tip rows without the e^{+-i beta l} factors of the oscillatory columns
-        r0 = np.array([length, 0.0, length, length])
-        tipb = rho**2 * np.exp(rho * (length - r0)) * tip_keep
-        tipf = (stiff * rho**3 - mt * lam) * np.exp(rho * (length - r0)) * tip_keep
-        m[..., 2, :4] = tipb
-        m[..., 3, :4] = tipf
-        out.append(np.linalg.det(m))
+    for c, (j1, j2) in ((2, (1, 3)), (3, (1, 2))):  # the tip keeps column c
+        tip = tipb[..., 0] * tipf[..., c] - tipb[..., c] * tipf[..., 0]
+        out.append((-1.0) ** (5 + c) * tip * det_root(j1, j2))
     # tip keeps i beta -> factor e^{i beta l}; keeps -i beta -> e^{-i beta l}
     return out[0], out[1]
 

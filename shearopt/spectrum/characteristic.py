@@ -284,23 +284,25 @@ def exponential_system(
     rho = np.stack([b, -b, 1j * b, -1j * b], axis=-1)
     r0 = np.array([length, 0.0, 0.0, length])
 
-    def basis(r: float, der: int) -> ComplexArray:
-        return rho**der * np.exp(rho * (r - r0))
-
+    # the exponentials at r = 0 and r = l, and the powers of rho, each computed once
+    e_0 = np.exp(rho * (0.0 - r0))
+    e_l = np.exp(rho * (length - r0))
+    rho2 = rho * rho
+    rho3 = rho2 * rho
     lam, stiff = loop.inertia(s)[..., None], loop.stiffness(s)[..., None]
     m = np.zeros(s.shape + (5, 5), dtype=complex)
-    m[..., 0, :4] = basis(0.0, 0)
+    m[..., 0, :4] = e_0
     m[..., 0, 4] = -1.0
-    m[..., 1, :4] = basis(0.0, 1)
-    m[..., 2, :4] = basis(length, 2)
-    m[..., 3, :4] = stiff * basis(length, 3) - mt * lam * basis(length, 0)
+    m[..., 1, :4] = rho * e_0
+    m[..., 2, :4] = rho2 * e_l
+    m[..., 3, :4] = (stiff * rho3 - mt * lam) * e_l
     P, G = loop.row(s, part, scaled=True)
     if loop.signal == "shear":
-        sig = basis(0.0, 3)
+        sig = rho3 * e_0
     elif loop.signal == "strain":
-        sig = basis(0.0, 2)
+        sig = rho2 * e_0
     else:
-        sig = (basis(eps, 2) - basis(0.0, 2)) / eps
+        sig = rho2 * (np.exp(rho * (eps - r0)) - e_0) / eps
     m[..., 4, :4] = G[..., None] * sig
     m[..., 4, 4] = P
     y = 1.0 / rho
@@ -318,7 +320,33 @@ def F_exponential(
 ) -> tuple[ComplexArray, NDArray[Any]]:
     """(g, m) with F = g e^m from the exponential form (stable for large |beta l|)."""
     m, _, det_t, log_mod = exponential_system(loop, s, part)
-    return np.linalg.det(m) * det_t, log_mod
+    return _det5_cart(m) * det_t, log_mod
+
+
+def _det4(r0: ComplexArray, r1: ComplexArray, r2: ComplexArray, r3: ComplexArray) -> ComplexArray:
+    """det of the 4 x 4 matrices with rows r0..r3 (shape (..., 4)): Laplace expansion
+    along the first two rows, sum of (-1)^(1 + j + k) det(rows 0,1; cols j,k) times the
+    complementary 2 x 2 minor of rows 2, 3."""
+
+    def m2(a: ComplexArray, b: ComplexArray, j: int, k: int) -> ComplexArray:
+        return a[..., j] * b[..., k] - a[..., k] * b[..., j]
+
+    return (
+        m2(r0, r1, 0, 1) * m2(r2, r3, 2, 3)
+        - m2(r0, r1, 0, 2) * m2(r2, r3, 1, 3)
+        + m2(r0, r1, 0, 3) * m2(r2, r3, 1, 2)
+        + m2(r0, r1, 1, 2) * m2(r2, r3, 0, 3)
+        - m2(r0, r1, 1, 3) * m2(r2, r3, 0, 2)
+        + m2(r0, r1, 2, 3) * m2(r2, r3, 0, 1)
+    )
+
+
+def _det5_cart(m: ComplexArray) -> ComplexArray:
+    """det of the exponential system, whose last (cart) column is (-1, 0, 0, 0, P):
+    expanding along it, det = det4(rows 4, 1, 2, 3) + P det4(rows 0, 1, 2, 3), one 4 x 4
+    determinant with first row R4 + P R0 (linearity in a row)."""
+    top = m[..., 4, :4] + m[..., 4, 4, None] * m[..., 0, :4]
+    return _det4(top, m[..., 1, :4], m[..., 2, :4], m[..., 3, :4])
 
 
 def F_scaled(loop: Loop, s: ComplexArray, part: str = "all") -> tuple[ComplexArray, NDArray[Any]]:
