@@ -5,7 +5,8 @@ per-point exact spectra, side by side in one run.
 
 Prints points/s of: exact_stable_map on an n x n (k, k1) slice (k2 = 0.5); dense
 np.linalg.eigvals on prebuilt N = 12 closed-loop matrices (the floor of any modal map);
-per-point exact_spectrum (what the labelled map replaces); and the ratios.
+per-point exact_spectrum (what the labelled map replaces); and the ratios. The map and
+the floor are timed warm, best of 3 (benchmarks/_timing.py).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import best
 
 from shearopt import ArmParams, Gains, exact_spectrum
 from shearopt.maps.labelled import exact_stable_map
@@ -28,16 +30,13 @@ def main(argv=None) -> int:
     p = ArmParams.paper()
     k = np.linspace(-1.0, 3.0, ns.n)
     k1 = np.linspace(-50.0, 400.0, ns.n)
-    t = time.perf_counter()
-    ds = exact_stable_map(p, k, k1, 0.5)
-    t_lab = time.perf_counter() - t
+    ds = exact_stable_map(p, k, k1, 0.5)  # the first call also pays imports and caches
+    t_lab = best(lambda: exact_stable_map(p, k, k1, 0.5))
     n_pts = k.size * k1.size
     m0, mg, mq = ModalModel(p, 12, residual=True).gain_polynomial()
     g = np.stack(np.meshgrid(k[::10], k1[::10], [0.5], indexing="ij"), -1).reshape(-1, 3)[:5000]
     mats = m0[None] + np.einsum("pi,ijk->pjk", g, mg) + np.einsum("pi,pj,ijkl->pkl", g, g, mq)
-    t = time.perf_counter()
-    np.linalg.eigvals(mats)
-    t_floor = (time.perf_counter() - t) / g.shape[0]
+    t_floor = best(lambda: np.linalg.eigvals(mats)) / g.shape[0]
     t = time.perf_counter()
     for gi in g[:5]:
         exact_spectrum(p, Gains(*map(float, gi)))

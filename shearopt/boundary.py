@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq
 
 from .params import ArmParams, Gains
 from .spectrum.characteristic import F_scaled as _F_scaled
@@ -199,17 +200,19 @@ def _degenerate_lines(
     g = (rhs * np.conj(_direction(fa, fb))).imag
     out: list[tuple[float, float, float, float]] = []
     idx = np.flatnonzero(deg[:-1] & deg[1:] & (np.sign(g[:-1]) != np.sign(g[1:])))
+
+    def g_at(x: float) -> float:
+        return float(consistency(np.array([x]))[0][0])
+
     for i in idx:
-        lo, hi = om[i], om[i + 1]
-        glo = g[i]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            gm = consistency(np.array([mid]))[0][0]
-            if np.sign(gm) == np.sign(glo):
-                lo, glo = mid, gm
-            else:
-                hi = mid
-        w = 0.5 * (lo + hi)
+        lo, hi = float(om[i]), float(om[i + 1])
+        if g_at(lo) * g_at(hi) < 0:
+            # Brent's method keeps a bracket, so it also ends at a jump of the direction
+            # (rejected below); about 10 evaluations where a bisection to the same
+            # round-off took 60
+            w = float(brentq(g_at, lo, hi, xtol=1e-15 * hi, rtol=4 * np.finfo(float).eps))
+        else:
+            w = lo if abs(g[i]) <= abs(g[i + 1]) else hi
         gw, xa, xb, r, u = consistency(np.array([w]))
         if abs(gw[0]) > 1e-6 * max(abs(g[i]), abs(g[i + 1])):
             continue  # a jump of the direction, not a continuous crossing

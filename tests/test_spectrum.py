@@ -347,3 +347,47 @@ def test_kelvin_voigt_windows_past_the_accumulation_point(eta, omega_max, real_m
     ref_out = ref.values[ref.values.real > c + r]
     np.testing.assert_allclose(np.sort_complex(right), np.sort_complex(ref_out), rtol=1e-10)
     assert sp.decay_rate == pytest.approx(ref.decay_rate, rel=1e-9)
+
+
+VERDICT_CASES = {
+    "paper, set point": (ArmParams.paper(), Gains(0.85, 79.2, 0.5)),
+    "paper, k < 0": (ArmParams.paper(), Gains(-0.5, 100.0, 0.5)),
+    "paper, k1 < 0": (ArmParams.paper(), Gains(1.0, -20.0, 0.5)),
+    "paper, k2 above the line": (ArmParams.paper(), Gains(0.2, 1.0, 50.0)),
+    "gauges": (ArmParams.paper().replace(sensor="gauges"), Gains(2.0, 300.0, 0.5)),
+    "lag 2 ms (tail -> 0)": (ArmParams.paper().replace(motor_lag=0.002), Gains(0.85, 79.2, 0.5)),
+    "lag + viscous": (
+        ArmParams.paper().replace(motor_lag=0.002, viscous_damping=40.0),
+        Gains(0.85, 79.2, 0.5),
+    ),
+    "Kelvin-Voigt": (ArmParams.paper().replace(kelvin_voigt=1e-4), Gains(0.34, 79.2, 0.5)),
+    "input delay 0.2 ms": (ArmParams.paper().replace(input_delay=2e-4), Gains(0.85, 79.2, 0.5)),
+    "payload": (ArmParams.paper().replace(payload_ratio=0.3), Gains(0.85, 79.2, 0.5)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(VERDICT_CASES))
+def test_counted_verdict_equals_the_spectrum_verdict(name):
+    """exact_verdict decides stable and unstable loops by argument-principle counts alone;
+    oracle: the verdict of the full exact spectrum (roots found, count closed)."""
+    from shearopt.spectrum.verdict import exact_verdict
+
+    p, g = VERDICT_CASES[name]
+    assert exact_verdict(p, g, omega_max=3000.0) == exact_spectrum(p, g, omega_max=3000.0).verdict
+
+
+def test_counted_verdict_needs_no_spectrum_for_clear_cases(monkeypatch):
+    """The shortcut answers a stable and an unstable loop without any root finding, and
+    hands a loop without exponential stability (lag drive: tail -> 0) to the spectrum."""
+    import shearopt.spectrum.verdict as V
+
+    def no_spectrum(*a, **k):
+        raise AssertionError("full spectrum called")
+
+    monkeypatch.setattr(V, "exact_spectrum", no_spectrum)
+    for name, want in (("paper, set point", "exponentially stable"), ("paper, k < 0", "unstable")):
+        p, g = VERDICT_CASES[name]
+        assert V.exact_verdict(p, g, omega_max=3000.0) == want
+    p, g = VERDICT_CASES["lag 2 ms (tail -> 0)"]
+    with pytest.raises(AssertionError, match="full spectrum"):
+        V.exact_verdict(p, g, omega_max=3000.0)

@@ -12,8 +12,10 @@ roots in the right half plane is constant. So a slice is classified by
    bridged);
 2. labelling the connected components of what is left
    (:func:`scipy.sparse.csgraph.connected_components`);
-3. one exact spectrum (:func:`shearopt.exact_spectrum`, proven complete, with the tail
-   law of the high modes) per region at a random point, and ``verify`` more random
+3. one exact verdict (:func:`shearopt.spectrum.verdict.exact_verdict`: the verdict of
+   :func:`shearopt.exact_spectrum`, proven complete, with the tail law of the high
+   modes; a stable point is decided by one argument-principle count of the half plane
+   Re s >= -1e-3 1/s) per region at a random point, and ``verify`` more random
    points per region as a check. If the exact verdicts inside a region disagree (a
    crossing the trace missed, e.g. above ``omega_max``), every point of that region is
    computed exactly, and the region is reported as ``fallback``.
@@ -157,21 +159,13 @@ def _cut_by_function(f: Array) -> tuple[Array, Array]:
     return s[1:, :] != s[:-1, :], s[:, 1:] != s[:, :-1]
 
 
-#: left edge of the window of the per-region exact spectra [s^-1]
-VERDICT_REAL_MIN = -1.0
-
-
 def _verdict(params: ArmParams, g: Gains, omega_max: float) -> bool:
-    """Exponential stability of the PDE loop at g, from an exact spectrum of the window
-    Re s >= -1 1/s, |Im s| <= omega_max (the argument principle counts every root there)
-    and the tail law beyond omega_max. The roots left of the window cannot decide the
-    verdict (their decay rate is at least 1 1/s), so it equals that of the full window,
-    at a fraction of the cost; the decay rate it implies is not the loop's (a window
-    without roots leaves the tail's), and it is not returned."""
-    from ..spectrum.exact import exact_spectrum
+    """Exponential stability of the PDE loop at g: the verdict of the exact spectrum,
+    decided by one argument-principle count where the loop is stable
+    (:func:`shearopt.spectrum.verdict.exact_verdict`)."""
+    from ..spectrum.verdict import exact_verdict
 
-    sp = exact_spectrum(params, g, omega_max=omega_max, real_min=VERDICT_REAL_MIN)
-    return bool(sp.exponentially_stable)
+    return exact_verdict(params, g, omega_max=omega_max) == "exponentially stable"
 
 
 def exact_stable_map(

@@ -268,6 +268,40 @@ def F_krylov(loop: Loop, s: ComplexArray, part: str = "all") -> ComplexArray:
         return _det3(_krylov_matrix(loop, s, part)) * np.exp(loop.row_scale(s))
 
 
+def _exponential_rows(
+    loop: Loop, s: ComplexArray, part: str = "all"
+) -> tuple[tuple[ComplexArray, ...], ComplexArray, ComplexArray, ComplexArray, NDArray[Any]]:
+    """The rows of :func:`exponential_system` on the four beam columns, the cart column's
+    control entry P, rho, det_t and the log-modulus (see there)."""
+    length, mt, eps = loop.length, loop.tip_mass, loop.eps
+    b4 = loop.beta4(s)
+    b = _first_quadrant_root(b4)
+    rho = np.stack([b, -b, 1j * b, -1j * b], axis=-1)
+    r0 = np.array([length, 0.0, 0.0, length])
+    # the exponentials at r = 0 and r = l, and the powers of rho, each computed once
+    e_0 = np.exp(rho * (0.0 - r0))
+    e_l = np.exp(rho * (length - r0))
+    rho2 = rho * rho
+    rho3 = rho2 * rho
+    lam, stiff = loop.inertia(s)[..., None], loop.stiffness(s)[..., None]
+    P, G = loop.row(s, part, scaled=True)
+    if loop.signal == "shear":
+        sig = rho3 * e_0
+    elif loop.signal == "strain":
+        sig = rho2 * e_0
+    else:
+        sig = rho2 * (np.exp(rho * (eps - r0)) - e_0) / eps
+    rows = (e_0, rho * e_0, rho2 * e_l, (stiff * rho3 - mt * lam) * e_l, G[..., None] * sig)
+    y = 1.0 / rho
+    vand = np.ones(s.shape, dtype=complex)
+    for i in range(4):
+        for j in range(i + 1, 4):
+            vand = vand * (y[..., j] - y[..., i])
+    expo = np.sum(rho * r0, axis=-1)
+    det_t = vand * np.exp(1j * expo.imag) / 256.0
+    return rows, np.asarray(P), rho, det_t, expo.real + loop.row_scale(s)
+
+
 def exponential_system(
     loop: Loop, s: ComplexArray, part: str = "all"
 ) -> tuple[ComplexArray, ComplexArray, ComplexArray, NDArray[Any]]:
@@ -278,49 +312,24 @@ def exponential_system(
     and are normalised at the tip), then X. Rows: U(0) = X, U'(0) = 0, U''(l) = 0, tip
     force, control. Returns M_E, rho, det T (its phase-carrying part) and the real
     log-modulus m with F = det(M_E) det_t e^m."""
-    length, mt, eps = loop.length, loop.tip_mass, loop.eps
-    b4 = loop.beta4(s)
-    b = _first_quadrant_root(b4)
-    rho = np.stack([b, -b, 1j * b, -1j * b], axis=-1)
-    r0 = np.array([length, 0.0, 0.0, length])
-
-    # the exponentials at r = 0 and r = l, and the powers of rho, each computed once
-    e_0 = np.exp(rho * (0.0 - r0))
-    e_l = np.exp(rho * (length - r0))
-    rho2 = rho * rho
-    rho3 = rho2 * rho
-    lam, stiff = loop.inertia(s)[..., None], loop.stiffness(s)[..., None]
-    m = np.zeros(s.shape + (5, 5), dtype=complex)
-    m[..., 0, :4] = e_0
+    rows, P, rho, det_t, log_mod = _exponential_rows(loop, s, part)
+    m = np.zeros(np.shape(s) + (5, 5), dtype=complex)
+    for i, r in enumerate(rows):
+        m[..., i, :4] = r
     m[..., 0, 4] = -1.0
-    m[..., 1, :4] = rho * e_0
-    m[..., 2, :4] = rho2 * e_l
-    m[..., 3, :4] = (stiff * rho3 - mt * lam) * e_l
-    P, G = loop.row(s, part, scaled=True)
-    if loop.signal == "shear":
-        sig = rho3 * e_0
-    elif loop.signal == "strain":
-        sig = rho2 * e_0
-    else:
-        sig = rho2 * (np.exp(rho * (eps - r0)) - e_0) / eps
-    m[..., 4, :4] = G[..., None] * sig
     m[..., 4, 4] = P
-    y = 1.0 / rho
-    vand = np.ones(s.shape, dtype=complex)
-    for i in range(4):
-        for j in range(i + 1, 4):
-            vand = vand * (y[..., j] - y[..., i])
-    expo = np.sum(rho * r0, axis=-1)
-    det_t = vand * np.exp(1j * expo.imag) / 256.0
-    return m, rho, det_t, expo.real + loop.row_scale(s)
+    return m, rho, det_t, log_mod
 
 
 def F_exponential(
     loop: Loop, s: ComplexArray, part: str = "all"
 ) -> tuple[ComplexArray, NDArray[Any]]:
-    """(g, m) with F = g e^m from the exponential form (stable for large |beta l|)."""
-    m, _, det_t, log_mod = exponential_system(loop, s, part)
-    return _det5_cart(m) * det_t, log_mod
+    """(g, m) with F = g e^m from the exponential form (stable for large |beta l|):
+    det M_E expanded along its cart column (-1, 0, 0, 0, P), = det4(R4 + P R0, R1, R2,
+    R3) on the beam columns (linearity in a row), without building M_E."""
+    s = np.asarray(s, dtype=complex)
+    (r0, r1, r2, r3, r4), P, _, det_t, log_mod = _exponential_rows(loop, s, part)
+    return _det4(r4 + P[..., None] * r0, r1, r2, r3) * det_t, log_mod
 
 
 def _det4(r0: ComplexArray, r1: ComplexArray, r2: ComplexArray, r3: ComplexArray) -> ComplexArray:
