@@ -55,15 +55,19 @@ def _worker_init(parent: int, blas_threads: int | None = None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def process_pool(max_workers: int | None = None) -> cf.ProcessPoolExecutor:
+def process_pool(
+    max_workers: int | None = None, sharing: int | None = None
+) -> cf.ProcessPoolExecutor:
     """A spawn-context process pool whose workers die with this process; each worker's
-    BLAS uses its share of the cores (cpu_count // workers, at least 1)."""
+    BLAS uses its share of the cores: cpu_count // ``sharing`` (the processes computing
+    at once; default the workers), at least 1."""
     n = max_workers or os.cpu_count() or 1
+    share = max(n, sharing or n)
     return cf.ProcessPoolExecutor(
         max_workers=n,
         mp_context=mp.get_context("spawn"),
         initializer=_worker_init,
-        initargs=(os.getpid(), max(1, (os.cpu_count() or 1) // n)),
+        initargs=(os.getpid(), max(1, (os.cpu_count() or 1) // share)),
     )
 
 

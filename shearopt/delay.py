@@ -455,7 +455,9 @@ def _max_re_with_delay(params: ArmParams, gains: Gains, tau: float) -> tuple[flo
         # The largest real part needs only the roots right of some line: a window that
         # stops at Re s = -50 1/s is counted by the argument principle like the full
         # one, at a tenth of the cost. If it holds no root, the full window decides.
-        sp = exact_spectrum(p, gains, omega_max=omega, real_min=-50.0, tail=False)
+        # (Kelvin-Voigt: stay right of -1/eta, where the default window ends anyway)
+        edge = -50.0 if p.kelvin_voigt <= 0 else max(-50.0, -0.999 / p.kelvin_voigt)
+        sp = exact_spectrum(p, gains, omega_max=omega, real_min=edge, tail=False)
         if not np.any(np.abs(sp.values) > 1e-8):
             sp = exact_spectrum(p, gains, omega_max=omega, tail=False)
     else:

@@ -607,8 +607,9 @@ def reproduce(
     """Run every section, write report.md, index.html and numbers.json in ``out``.
 
     The sections are independent; with ``workers`` > 1 (default: up to 2, one per core)
-    they run in that many worker processes (which die with this process), the costliest
-    first. The numbers are those of a serial run (``workers=1``, in this process)."""
+    they run on that many processes: this one and ``workers - 1`` worker processes
+    (which die with this process), the costliest first, each free process taking the
+    next. The numbers are those of a serial run (``workers=1``, in this process)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -628,23 +629,58 @@ def reproduce(
             done[name] = _run_section(name, out, quick)
             bar.update()
     else:
+        import concurrent.futures as cf
+        import threading
+
+        from threadpoolctl import threadpool_limits
+
         from ._pool import explain_broken_pool, is_broken, process_pool, shutdown_pool
 
-        order = sorted(names, key=lambda n: _COST_ORDER.index(n) if n in _COST_ORDER else 99)
-        pool = process_pool(n_work)
-        try:
-            futs = {pool.submit(_run_section, n, out, quick): n for n in order}
-            import concurrent.futures as cf
+        # this process computes too (its imports and caches are warm): n_work - 1
+        # workers; whichever process is free takes the costliest section still pending
+        # (a worker's next section is submitted from its done-callback)
+        pending = sorted(names, key=lambda n: _COST_ORDER.index(n) if n in _COST_ORDER else 99)
+        n_pool = n_work - 1
+        pool = process_pool(n_pool, sharing=n_work)
+        lock = threading.Lock()
+        running: dict[cf.Future[Section], str] = {}
 
-            for f in cf.as_completed(futs):
-                try:
-                    done[futs[f]] = f.result()
-                except Exception as exc:
-                    if is_broken(exc):
-                        raise explain_broken_pool(exc) from exc
-                    raise
-                bar.set_postfix_str(futs[f])
+        def submit_next(_f: Any = None) -> None:
+            with lock:
+                if not pending or len([f for f in running if not f.done()]) >= n_pool:
+                    return
+                name = pending.pop(0)
+                fut = pool.submit(_run_section, name, out, quick)
+                running[fut] = name
+            fut.add_done_callback(submit_next)
+
+        def take() -> str | None:
+            with lock:
+                return pending.pop(0) if pending else None
+
+        try:
+            for _ in range(n_pool):
+                submit_next()
+            while (mine := take()) is not None:
+                # the cores are shared with the workers: this process's share of BLAS
+                with threadpool_limits(limits=max(1, (os.cpu_count() or 1) // n_work)):
+                    done[mine] = _run_section(mine, out, quick)
+                bar.set_postfix_str(mine)
                 bar.update()
+            while True:
+                with lock:
+                    waiting = [f for f in running if running[f] not in done]
+                if not waiting:
+                    break
+                for f in cf.as_completed(waiting):
+                    try:
+                        done[running[f]] = f.result()
+                    except Exception as exc:
+                        if is_broken(exc):
+                            raise explain_broken_pool(exc) from exc
+                        raise
+                    bar.set_postfix_str(running[f])
+                    bar.update()
         finally:
             shutdown_pool(pool)
     bar.close()

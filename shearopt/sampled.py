@@ -27,6 +27,7 @@ the gains is needed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -267,6 +268,34 @@ def sampled_loop(
     if isinstance(T, bool) or not np.isfinite(T) or T <= 0:
         raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
     T = float(T)
+    if model is None and plant is None:
+        # the same loop is asked for again and again (a scan, then its radius; one N in
+        # several studies): built once per process, its arrays read-only
+        return _sampled_loop_cached(
+            params.replace(voltage_limit=None), T, int(n_modes), bool(residual), bool(delay)
+        )
+    return _build_sampled_loop(params, T, n_modes, residual, delay, model, plant)
+
+
+@lru_cache(maxsize=16)
+def _sampled_loop_cached(
+    params: ArmParams, T: float, n_modes: int, residual: bool, delay: bool
+) -> SampledLoop:
+    lp = _build_sampled_loop(params, T, n_modes, residual, delay, None, None)
+    for a in (lp.Ad, lp.Bd, lp.Cy):
+        a.setflags(write=False)
+    return lp
+
+
+def _build_sampled_loop(
+    params: ArmParams,
+    T: float,
+    n_modes: int,
+    residual: bool,
+    delay: bool,
+    model: ModalModel | None,
+    plant: HeldPlant | None,
+) -> SampledLoop:
     if delay and params.input_delay > 0:
         raise ValueError("give the computation delay once: delay=True or params.input_delay [s]")
     tau = T if delay else float(params.input_delay)
@@ -365,7 +394,7 @@ def scan_shear_gain(
     k_max : float
         Largest k scanned. [V m^2]
     n_grid : int
-        Grid points (then 50 bisection steps per edge). [-]
+        Grid points (then Brent's method on rho - 1 per edge, to 1e-12). [-]
     """
     if not (np.isfinite(k_max) and k_max > 0):
         raise ValueError(f"k_max must be finite and > 0 [V m^2], got {k_max!r}")
@@ -384,8 +413,14 @@ def scan_shear_gain(
     edges = []
     for i in np.flatnonzero(stable[1:] != stable[:-1]):
         # Brent's method on the bracketed sign change of rho - 1 (10-15 spectra where a
-        # bisection to the same 1e-12 V m^2 takes 40)
-        edges.append(float(brentq(excess, ks[i], ks[i + 1], xtol=1e-12, rtol=1e-14)))
+        # bisection to the same 1e-12 V m^2 takes 40); a bracket whose ends re-evaluate
+        # to one sign (rho = 1 to round-off at a grid point) keeps that grid point
+        a, b = float(ks[i]), float(ks[i + 1])
+        fa, fb = excess(a), excess(b)
+        if fa * fb < 0:
+            edges.append(float(brentq(excess, a, b, xtol=1e-12, rtol=1e-14)))
+        else:
+            edges.append(a if abs(fa) <= abs(fb) else b)
     intervals = []
     start = ks[0] if stable[0] else None
     for e in edges:

@@ -3,8 +3,9 @@
     python studies/readme_numbers.py [--readme README.md] [--study results/motion_design]
                                      [--tests] [--dry-run]
 
-Runs ``reproduce`` (full and --quick, timed) into a temporary folder and reads its
-numbers.json; reads the motion-design study's motion_design.json (runs
+Runs ``shearopt reproduce`` (full and --quick, each timed in a fresh process) into a
+temporary folder and reads its numbers.json; times the labelled exact map and the
+structured map kernel against the dense floor; reads the motion-design study's motion_design.json (runs
 ``studies/motion_design.py`` first if it is missing: about 15 min on 2 cores); times
 ``exact_spectrum(omega_max=1e4)``; with --tests, times the README's test command. The
 block between the markers ``<!-- numbers:begin -->`` and ``<!-- numbers:end -->`` of the
@@ -48,18 +49,74 @@ def _study(path: Path) -> dict:
     return json.loads(f.read_text())
 
 
+def _best(fn, repeat: int = 3) -> float:
+    return min(_timed(fn)[1] for _ in range(repeat))
+
+
+def _labelled(so) -> tuple[float, float]:
+    """Seconds of the labelled exact map of a 10^6-point slice, and the dense floor's
+    points/s (batched eigvals of N = 12 closed-loop matrices), both warm."""
+    import numpy as np
+
+    from shearopt.maps.labelled import exact_stable_map
+    from shearopt.model import ModalModel
+
+    p = so.ArmParams.paper()
+    k, k1 = np.linspace(-1.0, 3.0, 1000), np.linspace(-50.0, 400.0, 1000)
+    exact_stable_map(p, k, k1, 0.5)
+    t = _best(lambda: exact_stable_map(p, k, k1, 0.5))
+    m0, mg, mq = ModalModel(p, 12, residual=True).gain_polynomial()
+    g = np.stack(np.meshgrid(k[::10], k1[::10], [0.5], indexing="ij"), -1).reshape(-1, 3)[:5000]
+    mats = m0[None] + np.einsum("pi,ijk->pjk", g, mg) + np.einsum("pi,pj,ijkl->pkl", g, g, mq)
+    return t, g.shape[0] / _best(lambda: np.linalg.eigvals(mats))
+
+
+def _kernel() -> str:
+    """The structured root kernel against dense eigvals on the same 2000 points."""
+    import numpy as np
+
+    from shearopt import ArmParams
+    from shearopt.maps.aberth import numba_available, structured_roots
+    from shearopt.maps.kernel import MapConfig, _eigvals
+
+    if not numba_available():
+        return '- Structured map kernel: numba not installed (`pip install ".[fast]"`).'
+    out = []
+    for n in (12, 32):
+        cfg = MapConfig(ArmParams.paper(), n, True, None, False, kernel="structured")
+        g = np.stack(
+            np.meshgrid(np.linspace(0.1, 3, 50), np.linspace(10, 300, 40), [0.5], indexing="ij"),
+            -1,
+        ).reshape(-1, 3)
+        structured_roots(cfg, g[:10])
+        t_s = _best(lambda cfg=cfg, g=g: structured_roots(cfg, g))
+        t_d = _best(lambda cfg=cfg, g=g: _eigvals(cfg, g))
+        out.append(f"N = {n}: {t_d / t_s:.1f}x")
+    return (
+        "- Structured map kernel (Aberth-Ehrlich with continuation, numba) against batched "
+        f"dense eigvals on the same 2000 continuous-loop points: {', '.join(out)} "
+        "(`python benchmarks/bench_kernel.py` for every N, sampled loops and python-control)."
+    )
+
+
 def measure(study_dir: Path, tests: bool) -> list[str]:
     import shearopt as so
-    from shearopt.report import reproduce
+
+    def cli(out: Path, *extra: str) -> float:
+        # a fresh process, as a user runs it (no imports or caches carried over)
+        cmd = [sys.executable, "-m", "shearopt", "reproduce", "--out", str(out), "--no-progress"]
+        return _timed(lambda: subprocess.run([*cmd, *extra], check=True, capture_output=True))[1]
 
     with tempfile.TemporaryDirectory() as tmp:
-        _, t_full = _timed(lambda: reproduce(Path(tmp) / "full", progress=False))
-        _, t_quick = _timed(lambda: reproduce(Path(tmp) / "quick", quick=True, progress=False))
+        t_full = cli(Path(tmp) / "full")
+        t_quick = cli(Path(tmp) / "quick", "--quick")
         nums = json.loads((Path(tmp) / "full" / "numbers.json").read_text())
     p, g = so.ArmParams.paper(), so.Gains.paper_set_point()
     so.exact_spectrum(p, g, omega_max=1e4)
     t_ex = min(_timed(lambda: so.exact_spectrum(p, g, omega_max=1e4))[1] for _ in range(3))
     sp = so.exact_spectrum(p, g, omega_max=1e4)
+    lab, floor = _labelled(so)
+    kern = _kernel()
     opt = next(v for k, v in nums.items() if k.startswith("Motion design"))
     delay = next(v for k, v in nums.items() if k.startswith("Input delay"))
     study = _study(study_dir)
@@ -72,6 +129,10 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
         f"- `exact_spectrum(omega_max=1e4)` at the paper's gains: {t_ex:.2f} s; decay rate of the "
         f"PDE loop {sp.decay_rate:.7f} 1/s (the PI root), exponentially stable: "
         f"{sp.exponentially_stable}.",
+        f"- Exact stable map of a 1000 x 1000 (k, k1) slice (`exact_stable_map`, warm, best of "
+        f"3): {lab:.2f} s, {1e6 / lab / floor:.0f}x the dense-eigvals floor per point "
+        f"(N = 12: {floor:.0f} points/s).",
+        kern,
         "- Motion design of the 0.1 m move, 8 ms loop, gauges, 1 % damping, |V| <= 10 V "
         "(2 % tip settling; design model N = 12, certified = LMI at N and 2N and the FEM loop):",
         "",

@@ -72,7 +72,10 @@ def test_paper_figure_scripts(tmp_path, n, capsys):
 def test_reproduce_quick(tmp_path):
     from shearopt.cli import main
 
-    assert main(["reproduce", "--quick", "--out", str(tmp_path), "--no-progress"]) == 0
+    # in this process (--workers 1: the test runner's workers already share the cores;
+    # the worker-pool path is checked by test_report_sections_in_workers_give_...)
+    argv = ["reproduce", "--quick", "--out", str(tmp_path), "--no-progress", "--workers", "1"]
+    assert main(argv) == 0
     md = (tmp_path / "report.md").read_text()
     assert "fitted order" in md and "fig9.png" in md
     html = (tmp_path / "index.html").read_text()

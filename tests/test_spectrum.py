@@ -362,6 +362,11 @@ VERDICT_CASES = {
     ),
     "Kelvin-Voigt": (ArmParams.paper().replace(kelvin_voigt=1e-4), Gains(0.34, 79.2, 0.5)),
     "input delay 0.2 ms": (ArmParams.paper().replace(input_delay=2e-4), Gains(0.85, 79.2, 0.5)),
+    "lag + viscous, delay 0.1 ms (stable)": (
+        ArmParams.paper().replace(motor_lag=0.002, viscous_damping=40.0, input_delay=1e-4),
+        Gains(0.85, 79.2, 0.5),
+    ),
+    "strip below the third mode": (ArmParams.paper(), Gains(0.2, -1.0, 50.0)),
     "payload": (ArmParams.paper().replace(payload_ratio=0.3), Gains(0.85, 79.2, 0.5)),
 }
 
@@ -374,6 +379,17 @@ def test_counted_verdict_equals_the_spectrum_verdict(name):
 
     p, g = VERDICT_CASES[name]
     assert exact_verdict(p, g, omega_max=3000.0) == exact_spectrum(p, g, omega_max=3000.0).verdict
+
+
+def test_counted_verdict_raises_a_strip_below_the_third_mode():
+    """The tail law starts at mode 3: with omega_max = 1 rad/s the unstable pair at
+    0.0466 +- 2.15i (found with omega_max = 50) lies in neither; exact_verdict raises
+    the strip above mode 3 and sees it (a hostile review's case)."""
+    from shearopt.spectrum.verdict import exact_verdict
+
+    p, g = VERDICT_CASES["strip below the third mode"]
+    assert exact_spectrum(p, g, omega_max=50.0).verdict == "unstable"
+    assert exact_verdict(p, g, omega_max=1.0) == "unstable"
 
 
 def test_counted_verdict_needs_no_spectrum_for_clear_cases(monkeypatch):
@@ -391,3 +407,22 @@ def test_counted_verdict_needs_no_spectrum_for_clear_cases(monkeypatch):
     p, g = VERDICT_CASES["lag 2 ms (tail -> 0)"]
     with pytest.raises(AssertionError, match="full spectrum"):
         V.exact_verdict(p, g, omega_max=3000.0)
+
+
+@pytest.mark.slow
+def test_counted_verdict_on_random_loops():
+    """The randomized agreement harness's loops (every drive, sensor, damping model,
+    payload; tests/agreement.py, which draws no input delay: VERDICT_CASES has those):
+    exact_verdict equals the spectrum's verdict.
+    (60 further cases, seed 5, agreed when this was written.)"""
+    from shearopt.spectrum.verdict import exact_verdict
+    from tests.agreement import random_case
+
+    rng = np.random.default_rng(20261214)
+    seen = set()
+    for _ in range(12):
+        p, g = random_case(rng)
+        want = exact_spectrum(p, g, omega_max=3000.0).verdict
+        assert exact_verdict(p, g, omega_max=3000.0) == want, (p, g)
+        seen.add(want)
+    assert len(seen) >= 2

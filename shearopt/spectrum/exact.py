@@ -237,7 +237,9 @@ def _count(
 
 # ------------------------------------------------------------------- starting points
 def _real_axis_guesses(loop: Loop, re0: float, re1: float) -> ComplexArray:
-    """Sign changes of F on the real axis (F is real there), refined by bisection."""
+    """Sign changes of F on the real axis (F is real there), refined by 24 bisection
+    steps: the grid's ratio 1.002 becomes 1e-10 relative, where Newton on F takes over
+    (the starting points only need to lie in the root's basin)."""
     out = []
     for lo, hi, sign in ((1e-7, -re0, -1.0), (1e-7, re1, 1.0)):
         if hi <= lo:
@@ -250,7 +252,7 @@ def _real_axis_guesses(loop: Loop, re0: float, re1: float) -> ComplexArray:
             continue
         a, b = x[idx].copy(), x[idx + 1].copy()
         fa = g[idx].real.copy()
-        for _ in range(60):
+        for _ in range(24):
             mid = 0.5 * (a + b)
             fm = F_scaled(loop, mid.astype(complex))[0].real
             same = np.sign(fm) == np.sign(fa)

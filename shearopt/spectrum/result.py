@@ -137,10 +137,17 @@ class Spectrum:
 
     @property
     def deciding_uncertainty(self) -> float:
-        """Uncertainty of the resolved value with the largest real part. [s^-1]"""
+        """Uncertainty of what decides the decay rate: the resolved value with the
+        largest real part, or 0 when the tail law lies above it (or nothing is
+        resolved in an exact spectrum, whose empty window holds no root at all, and a
+        tail law is there: a law, not a computed value); inf otherwise (a
+        discretization with nothing resolved decides nothing). [s^-1]"""
+        tail = self.tail.sup_beyond if self.tail is not None else float("nan")
         if not np.any(self.resolved):
-            return float("inf")
+            return 0.0 if self.method == "exact" and not math.isnan(tail) else float("inf")
         i = int(np.argmax(np.where(self.resolved, self.values.real, -np.inf)))
+        if not math.isnan(tail) and tail > float(self.values.real[i]):
+            return 0.0
         return float(self.uncertainty[i])
 
     @property

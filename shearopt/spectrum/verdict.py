@@ -13,10 +13,11 @@ right of it); beyond the strip the tail law of the high modes answers. So
 
   each decided by one or two counts (and one tail law) instead of a spectrum (root
   finding from guesses, then a count);
-* anything else (a zero in the box, a tail at or above zero, a count that does not
+* anything else (a zero in the strip, a tail at or above zero, a count that does not
   close, a Kelvin-Voigt accumulation point inside the box): the full
-  :func:`~shearopt.spectrum.exact.exact_spectrum` decides, so the verdict is always
-  the one the spectrum gives.
+  :func:`~shearopt.spectrum.exact.exact_spectrum` decides, so the verdict is the one
+  the spectrum gives. (Where the spectrum itself fails, on a contour far left in the
+  stable half plane, the counts may still answer: they never look there.)
 
 The two agree by construction where the shortcut answers: the spectrum's verdict is
 'exponentially stable' iff its decay rate exceeds the tolerance (1e-9 1/s), and every
@@ -26,9 +27,11 @@ tests/test_spectrum.py::test_counted_verdict_equals_the_spectrum_verdict.
 
 from __future__ import annotations
 
+import numpy as np
+
 from .. import _validate as check
 from ..params import ArmParams, Gains
-from .asymptotics import far_field_radius
+from .asymptotics import chain, far_field_radius
 from .characteristic import Loop
 from .exact import _count, _tail, exact_spectrum
 from .result import DEFAULT_TOLERANCE
@@ -49,7 +52,8 @@ def exact_verdict(
     gains : Gains
         (k [V m^2], k1 [V/m], k2 [V/(m s)]).
     omega_max : float
-        Half-height of the strip counted; the tail law covers the rest. [rad s^-1]
+        Half-height of the strip counted; the tail law covers the rest. Raised to 5 %
+        above the third mode when below it (the tail law starts there). [rad s^-1]
     margin : float
         Half-width of the strip around the imaginary axis where a zero sends the
         point to the full spectrum. [s^-1]
@@ -65,6 +69,11 @@ def exact_verdict(
         raise ValueError("params must be an ArmParams")
     gains = Gains.of(gains)
     loop = Loop.of(params, gains)
+    # The tail law starts at the third mode: a strip below it would leave the modes in
+    # between to neither method. It is raised to 5 % above the third mode's chain value.
+    s3 = chain(loop, np.array([3.0]))[0]
+    if np.isfinite(s3):
+        omega_max = max(omega_max, 1.05 * abs(float(s3.imag)))
     if not (loop.eta > 0 and -1.0 / loop.eta >= -margin):
         try:
             ff = far_field_radius(loop, omega_max)
