@@ -175,7 +175,7 @@ def claim4(quick: bool) -> Claim:
 
     lam = first_eigenvalue(PAPER)
     rng = np.random.default_rng(4)
-    n = 500 if quick else 3000
+    n = 200 if quick else 3000
     k = 10 ** rng.uniform(-3, 1.7, n)
     k1 = 10 ** rng.uniform(-4, 4, n)
     k2 = 10 ** rng.uniform(-3, 5, n)

@@ -99,12 +99,12 @@ def _kernel() -> str:
     )
 
 
-def measure(study_dir: Path, tests: bool) -> list[str]:
+def measure(study_dir: Path, tests: bool, python: str = sys.executable) -> list[str]:
     import shearopt as so
 
     def cli(out: Path, *extra: str) -> float:
         # a fresh process, as a user runs it (no imports or caches carried over)
-        cmd = [sys.executable, "-m", "shearopt", "reproduce", "--out", str(out), "--no-progress"]
+        cmd = [python, "-m", "shearopt", "reproduce", "--out", str(out), "--no-progress"]
         return _timed(lambda: subprocess.run([*cmd, *extra], check=True, capture_output=True))[1]
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -125,7 +125,12 @@ def measure(study_dir: Path, tests: bool) -> list[str]:
         f"Measured on {os.cpu_count()} cores, Python {platform.python_version()}, shearopt "
         f"{so.__version__}, by `python studies/readme_numbers.py` ({time.strftime('%Y-%m-%d')}).",
         "",
-        f"- `shearopt reproduce`: {t_full:.0f} s (full), {t_quick:.0f} s (`--quick`).",
+        f"- `shearopt reproduce`: {t_full:.0f} s (full), {t_quick:.0f} s (`--quick`)"
+        + (
+            " in a fresh venv made by the first set-up command."
+            if python != sys.executable
+            else " in the development venv."
+        ),
         f"- `exact_spectrum(omega_max=1e4)` at the paper's gains: {t_ex:.2f} s; decay rate of the "
         f"PDE loop {sp.decay_rate:.7f} 1/s (the PI root), exponentially stable: "
         f"{sp.exponentially_stable}.",
@@ -207,9 +212,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--readme", default=str(ROOT / "README.md"))
     ap.add_argument("--study", default=str(ROOT / "results" / "motion_design"))
     ap.add_argument("--tests", action="store_true")
+    ap.add_argument(
+        "--python",
+        default=sys.executable,
+        help="the interpreter that runs `shearopt reproduce` (e.g. a fresh venv made by the "
+        "README's first command; default: this one)",
+    )
     ap.add_argument("--dry-run", action="store_true")
     ns = ap.parse_args(argv)
-    block = "\n".join(measure(Path(ns.study), ns.tests))
+    block = "\n".join(measure(Path(ns.study), ns.tests, ns.python))
     if ns.dry_run:
         print(block)
         return 0
