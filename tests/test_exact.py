@@ -40,6 +40,36 @@ def test_two_evaluations_agree(paper, paper_gains):
     np.testing.assert_allclose(_F_krylov(loop, s), g * np.exp(m), rtol=1e-9)
 
 
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {},
+        {"sensor": "gauges"},
+        {"controller": "strain"},
+        {"kelvin_voigt": 1e-4, "payload_ratio": 0.3},
+    ],
+)
+def test_exponential_form_determinant_is_the_lu_determinant(changes):
+    """F_exponential expands the 5 x 5 determinant along its cart column (one 4 x 4 by
+    Laplace); oracle: LAPACK's LU determinant of the assembled 5 x 5 system, on the strip
+    and far out on the real axis (there, against 40-digit mpmath, the expansion was the
+    more accurate of the two: 4.7e-12 against 1.5e-11 at the worst point)."""
+    from shearopt.spectrum.characteristic import exponential_system
+
+    loop = _Loop.of(ArmParams.paper().replace(**changes), Gains(0.85, 79.2, 0.5))
+    s = np.concatenate(
+        [
+            np.linspace(-100, 100, 300) + 1j * np.linspace(-3000, 3000, 300),
+            -np.geomspace(1, 1e7, 200) + 0.5j,
+        ]
+    )
+    for part in ("all", "0", "k", "k1", "k2"):
+        m, _, det_t, log_mod = exponential_system(loop, s, part)
+        g, log_mod2 = _F_exponential(loop, s, part)
+        np.testing.assert_allclose(g, np.linalg.det(m) * det_t, rtol=1e-10)
+        np.testing.assert_array_equal(log_mod, log_mod2)
+
+
 def test_count_and_refinement(paper, paper_gains):
     sp = exact_spectrum(paper, paper_gains, omega_max=1e4)
     assert sp.counted == sp.eigenvalues.size

@@ -350,14 +350,6 @@ def _det4(r0: ComplexArray, r1: ComplexArray, r2: ComplexArray, r3: ComplexArray
     )
 
 
-def _det5_cart(m: ComplexArray) -> ComplexArray:
-    """det of the exponential system, whose last (cart) column is (-1, 0, 0, 0, P):
-    expanding along it, det = det4(rows 4, 1, 2, 3) + P det4(rows 0, 1, 2, 3), one 4 x 4
-    determinant with first row R4 + P R0 (linearity in a row)."""
-    top = m[..., 4, :4] + m[..., 4, 4, None] * m[..., 0, :4]
-    return _det4(top, m[..., 1, :4], m[..., 2, :4], m[..., 3, :4])
-
-
 def F_scaled(loop: Loop, s: ComplexArray, part: str = "all") -> tuple[ComplexArray, NDArray[Any]]:
     """(g, m) with F(s) = g exp(m), m real, so that F never overflows. ``part`` selects
     a gain piece (see :meth:`Loop.row`); m does not depend on it."""
