@@ -108,6 +108,26 @@ def test_report_sections_in_workers_give_the_serial_numbers(tmp_path):
         reproduce(tmp_path, quick=True, workers=0)
 
 
+@pytest.mark.slow
+def test_reproduce_on_two_processes_gives_the_serial_report(tmp_path, monkeypatch):
+    """reproduce(workers=2): this process and a worker share the sections (each free
+    process takes the next, a worker's from its done-callback); the report's numbers are
+    those of the serial run (three cheap sections here)."""
+    import shearopt.report as R
+
+    monkeypatch.setattr(
+        R, "SECTIONS", [s for s in R.SECTIONS if s[0] in ("spectrum", "bounds", "sampled")]
+    )
+    nums = {}
+    for w in (1, 2):
+        out = R.reproduce(tmp_path / f"w{w}", quick=True, progress=False, workers=w)
+        d = json.loads((out / "numbers.json").read_text())
+        for v in d.values():
+            v.pop("seconds")
+        nums[w] = d
+    assert nums[2] == nums[1] and len(nums[1]) == 3
+
+
 CHROMIUM = "/usr/bin/chromium"
 
 

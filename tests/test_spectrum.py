@@ -371,6 +371,7 @@ VERDICT_CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(VERDICT_CASES))
 def test_counted_verdict_equals_the_spectrum_verdict(name):
     """exact_verdict decides stable and unstable loops by argument-principle counts alone;
