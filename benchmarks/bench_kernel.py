@@ -14,10 +14,9 @@ the 2N resolution check and the verdict) with either kernel at N = 12 and 32.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
-from _timing import best
+from _timing import best, control_poles_rate
 from threadpoolctl import threadpool_limits
 
 from shearopt import ArmParams
@@ -75,13 +74,7 @@ def main(argv: list[str] | None = None) -> int:
             sr = structured_roots(cfg, G, backend=backend)
             rate_c = float("nan")
             if control is not None:
-                sub = mats[:100]
-                b = np.zeros((mats.shape[1], 1))
-                c = np.zeros((1, mats.shape[1]))
-                t = time.perf_counter()
-                for a in sub:
-                    control.ss(a, b, c, 0).poles()
-                rate_c = sub.shape[0] / (time.perf_counter() - t)
+                rate_c = control_poles_rate(mats, 100)
             P = G.shape[0]
             r_d, r_s = P / t_dense, P / t_struct
             rows.append((N, r_d, r_s, rate_c))

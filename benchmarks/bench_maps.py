@@ -11,7 +11,7 @@ import sys
 import time
 
 import numpy as np
-from _timing import best
+from _timing import best, control_poles_rate
 
 from shearopt import ArmParams
 from shearopt.maps import stability_map
@@ -48,13 +48,7 @@ def main(argv=None) -> int:
     try:
         import control
 
-        sub = mats[:500]
-        b = np.zeros((mats.shape[1], 1))
-        c = np.zeros((1, mats.shape[1]))
-        t = time.perf_counter()
-        for a in sub:
-            control.ss(a, b, c, 0).poles()
-        t_ctrl = (time.perf_counter() - t) / sub.shape[0]
+        t_ctrl = 1.0 / control_poles_rate(mats, 500)
         rows.append(("python-control ss(...).poles(), prebuilt A", 1 / t_ctrl))
         # what a user would otherwise write: build the model at each point, then poles()
         from shearopt import Gains
