@@ -342,11 +342,14 @@ class GainScan:
     Attributes
     ----------
     k : ndarray
-        Scanned shear gains. [V m^2]
+        Gains at which the spectrum was computed: the grid, or (``method="locus"``)
+        0, one point inside each sub-interval between candidate edges, and k_max.
+        [V m^2]
     spectral_radius : ndarray
         rho(A_cl) at each k. [-]
     intervals : list of (float, float)
-        Maximal stable intervals of k (edges refined by bisection). [V m^2]
+        Maximal stable intervals of k (edges from the root locus or Brent's
+        method, to 1e-10 relative or better). [V m^2]
     """
 
     k: NDArray[Any]
@@ -378,8 +381,9 @@ def scan_shear_gain(
     residual: bool = True,
     delay: bool = False,
     loop: SampledLoop | None = None,
+    method: str = "locus",
 ) -> GainScan:
-    """Scan k in [0, k_max] for the sampled loop and refine the stability edges.
+    """Stable intervals of k in [0, k_max] for the sampled loop at fixed PI gains.
 
     Parameters
     ----------
@@ -394,44 +398,195 @@ def scan_shear_gain(
     k_max : float
         Largest k scanned. [V m^2]
     n_grid : int
-        Grid points (then Brent's method on rho - 1 per edge, to 1e-12). [-]
+        Grid points of ``method="grid"`` (then Brent's method on rho - 1 per edge, to
+        1e-12). [-]
+    method : {"locus", "grid"}
+        ``"locus"`` (default): the edges are where the root locus in k crosses the unit
+        circle. k enters A_cl = A0 + k b r^T with rank one, so z is an eigenvalue on the
+        circle iff G(z) = r^T (zI - A0)^{-1} b is real and k = 1 / G(z); the candidate
+        edges are the zeros of Im G(e^{i theta}) (a fine theta grid, refined near the
+        poles of G close to the circle, then Brent) and z = +-1. Between candidates
+        stability cannot change; one dense spectrum per sub-interval gives its verdict
+        and two more confirm each edge (rho - 1 changes sign within 1e-10 relative of
+        it, else Brent's method on rho - 1 finds it). ``k`` and ``spectral_radius``
+        of the result then hold these check points. ``"grid"``: rho on ``n_grid``
+        points, Brent per sign change (misses intervals narrower than the grid).
     """
     if not (np.isfinite(k_max) and k_max > 0):
         raise ValueError(f"k_max must be finite and > 0 [V m^2], got {k_max!r}")
+    if method not in ("locus", "grid"):
+        raise ValueError(f"method must be 'locus' or 'grid' [-], got {method!r}")
     lp = loop or sampled_loop(params, sample_time, n_modes, residual=residual, delay=delay)
     m0, mg = lp.affine()
-    ks = np.linspace(0.0, k_max, int(n_grid))
-    mats = m0[None] + ks[:, None, None] * mg[0] + k1 * mg[1] + k2 * mg[2]
-    rho = np.abs(np.linalg.eigvals(mats)).max(axis=1)
+    a0 = m0 + k1 * mg[1] + k2 * mg[2]
 
     def excess(k: float) -> float:
         # rho(k) - 1: continuous in k (the largest modulus of the eigenvalues)
-        a = m0 + k * mg[0] + k1 * mg[1] + k2 * mg[2]
-        return float(np.abs(np.linalg.eigvals(a)).max()) - 1.0
+        return float(np.abs(np.linalg.eigvals(a0 + k * mg[0])).max()) - 1.0
 
+    if method == "locus":
+        cand = _locus_crossings(a0, lp.Bd, -lp.Cy[2], float(k_max))
+        if cand is not None:
+            return _scan_from_candidates(a0, mg[0], cand, float(k_max), excess)
+    ks = np.linspace(0.0, k_max, int(n_grid))
+    mats = a0[None] + ks[:, None, None] * mg[0]
+    rho = np.abs(np.linalg.eigvals(mats)).max(axis=1)
     stable = rho < 1.0
     edges = []
     for i in np.flatnonzero(stable[1:] != stable[:-1]):
-        # Brent's method on the bracketed sign change of rho - 1 (10-15 spectra where a
-        # bisection to the same 1e-12 V m^2 takes 40); a bracket whose ends re-evaluate
-        # to one sign (rho = 1 to round-off at a grid point) keeps that grid point
-        a, b = float(ks[i]), float(ks[i + 1])
-        fa, fb = excess(a), excess(b)
-        if fa * fb < 0:
-            edges.append(float(brentq(excess, a, b, xtol=1e-12, rtol=1e-14)))
-        else:
-            edges.append(a if abs(fa) <= abs(fb) else b)
-    intervals = []
-    start = ks[0] if stable[0] else None
+        edges.append(_edge(excess, float(ks[i]), float(ks[i + 1])))
+    return GainScan(ks, rho, _intervals(ks[0], ks[-1], bool(stable[0]), edges))
+
+
+def _edge(excess: Any, a: float, b: float) -> float:
+    """The edge in [a, b], where the verdict differs at a and b: Brent's method on the
+    bracketed sign change of rho - 1 (10-15 spectra where a bisection to the same
+    1e-12 V m^2 takes 40); a bracket whose ends re-evaluate to one sign (rho = 1 to
+    round-off there) keeps the end nearer to rho = 1."""
+    fa, fb = excess(a), excess(b)
+    if fa * fb < 0:
+        return float(brentq(excess, a, b, xtol=1e-12, rtol=1e-14))
+    return a if abs(fa) <= abs(fb) else b
+
+
+def _intervals(
+    k_lo: float, k_hi: float, stable_lo: bool, edges: list[float]
+) -> list[tuple[float, float]]:
+    out = []
+    start = k_lo if stable_lo else None
     for e in edges:
         if start is None:
             start = e
         else:
-            intervals.append((float(start), float(e)))
+            out.append((float(start), float(e)))
             start = None
     if start is not None:
-        intervals.append((float(start), float(ks[-1])))
-    return GainScan(ks, rho, intervals)
+        out.append((float(start), float(k_hi)))
+    return out
+
+
+def _circle_transfer(a0: NDArray[Any], b: NDArray[Any], r: NDArray[Any]) -> Any:
+    """G(z) = r^T (zI - a0)^{-1} b for many z on the unit circle, in pole-residue form,
+    or None when that form fails its check against direct solves at 16 points (1e-5
+    relative to max |G| there: it only has to place the sign changes of Im G; each
+    crossing is then polished on directly solved G and confirmed by dense spectra).
+
+    Heavily damped high modes of the sampled loop give eigenvalues of modulus down to
+    1e-79 whose eigenvectors are numerically parallel; they are deflated first: an
+    ordered Schur form a0 = U [[T1, T12], [0, T2]] U^H puts the eigenvalues below 1e-8
+    in T2. When ||T2|| < 1/2, (zI - T2)^{-1} = sum_k T2^k z^{-k-1} converges
+    geometrically on |z| = 1, so with (b1, b2) = U^H b, (r1, r2) = U^T r and
+    v_k = T2^k b2, G = r1^T (zI - T1)^{-1} (b1 + T12 sum_k v_k z^{-k-1})
+    + sum_k r2^T v_k z^{-k-1}, T1 in its eigenbasis."""
+    n = a0.shape[0]
+    t, u, sdim = scipy.linalg.schur(a0, output="complex", sort=lambda x: abs(x) > 1e-8)
+    bt, rt = u.conj().T @ b, u.T @ r
+    t1, t12, t2 = t[:sdim, :sdim], t[:sdim, sdim:], t[sdim:, sdim:]
+    vs: list[NDArray[Any]] = []
+    if sdim < n:
+        if np.linalg.norm(t2, 2) > 0.5:
+            return None
+        v = bt[sdim:]
+        scale = max(float(np.linalg.norm(v)), 1e-300)
+        while len(vs) < 200 and np.linalg.norm(v) > 1e-17 * scale:
+            vs.append(v)
+            v = t2 @ v
+    lam, vec = np.linalg.eig(t1)
+    if not np.all(np.isfinite(lam)):
+        return None
+    r1 = rt[:sdim] @ vec
+    b1 = np.linalg.solve(vec, bt[:sdim])
+    if vs:
+        vk = np.array(vs)  # (K, n - sdim)
+        c1 = np.linalg.solve(vec, t12 @ vk.T).T  # (K, sdim)
+        d = vk @ rt[sdim:]  # (K,)
+    else:
+        c1, d = np.zeros((0, sdim), complex), np.zeros(0, complex)
+    powers = np.arange(1, len(d) + 1)
+
+    def g(z: NDArray[Any]) -> NDArray[Any]:
+        zc = z[:, None]
+        zp = zc ** (-powers[None, :])  # (M, K)
+        out = (r1[None, :] * (b1[None, :] + zp @ c1) / (zc - lam[None, :])).sum(axis=1)
+        return out + zp @ d  # type: ignore[no-any-return]
+
+    # test points in the 16 widest gaps between the angles of the poles (near a pole on
+    # the circle the direct solve is no more accurate than this form)
+    ang = np.sort(np.concatenate([[0.0, np.pi], np.abs(np.angle(lam))]))
+    gap = np.argsort(np.diff(ang))[::-1][:16]
+    zt = np.exp(1j * 0.5 * (ang[gap] + ang[gap + 1]))
+    direct = np.array([r @ np.linalg.solve(q * np.eye(n) - a0, b) for q in zt])
+    if not np.all(np.abs(g(zt) - direct) <= 1e-5 * np.abs(direct).max()):
+        return None
+    return g
+
+
+def _locus_crossings(
+    a0: NDArray[Any], b: NDArray[Any], r: NDArray[Any], k_max: float
+) -> NDArray[Any] | None:
+    """Gains k in (0, k_max) at which an eigenvalue of a0 + k b r^T lies on the unit
+    circle (see :func:`scan_shear_gain`), or None when a0's eigenvectors are too
+    ill-conditioned for the pole-residue form of G (the caller then scans a grid)."""
+    g = _circle_transfer(a0, b, r)
+    if g is None:
+        return None
+    lam = np.linalg.eigvals(a0)
+    # theta in (0, pi) (real matrices: the lower half mirrors it), uniform plus points
+    # clustered at the angle of each pole of G within 0.2 of the circle, on its scale
+    theta = [np.linspace(0.0, np.pi, 8193)[1:-1]]
+    near = np.abs(np.abs(lam) - 1.0) < 0.2
+    for lm in lam[near & (lam.imag >= 0)]:
+        d = max(abs(abs(lm) - 1.0), 1e-9)
+        theta.append(np.angle(lm) + d * np.tan(np.linspace(-1.55, 1.55, 97)))
+    th = np.unique(np.concatenate(theta))
+    th = th[(th > 0.0) & (th < np.pi)]
+    gi = g(np.exp(1j * th)).imag
+    ks = []
+    for z in (1.0, -1.0):
+        gz = g(np.array([z + 0j]))[0].real
+        if gz != 0 and np.isfinite(gz):
+            ks.append(1.0 / gz)
+
+    def im_g(t: float) -> float:
+        return float(g(np.array([np.exp(1j * t)]))[0].imag)
+
+    eye = np.eye(a0.shape[0])
+
+    def g_direct(t: float) -> complex:
+        q = np.exp(1j * t)
+        return complex(r @ np.linalg.solve(q * eye - a0, b))
+
+    for j in np.flatnonzero(np.sign(gi[1:]) * np.sign(gi[:-1]) < 0):
+        t = brentq(im_g, th[j], th[j + 1], xtol=1e-15, rtol=1e-15)
+        # polished on the directly solved G (the pole-residue form is good to ~1e-10)
+        lo, hi = max(t - 1e-7, th[j]), min(t + 1e-7, th[j + 1])
+        if g_direct(lo).imag * g_direct(hi).imag < 0:
+            t = brentq(lambda s: g_direct(s).imag, lo, hi, xtol=1e-15, rtol=1e-15)
+        gz = g_direct(t).real
+        if gz != 0 and np.isfinite(gz):
+            ks.append(1.0 / gz)
+    kc = np.array(ks)
+    return np.unique(kc[(kc > 0.0) & (kc < k_max)])
+
+
+def _scan_from_candidates(
+    a0: NDArray[Any], mk: NDArray[Any], cand: NDArray[Any], k_max: float, excess: Any
+) -> GainScan:
+    pts = np.concatenate([[0.0], cand, [k_max]])
+    mids = 0.5 * (pts[1:] + pts[:-1])
+    ks = np.concatenate([[0.0], mids, [k_max]])
+    rho = np.abs(np.linalg.eigvals(a0[None] + ks[:, None, None] * mk)).max(axis=1)
+    st = rho[1:-1] < 1.0  # the verdict of each sub-interval between candidates
+    edges = []
+    for i in np.flatnonzero(st[1:] != st[:-1]):
+        kc = float(pts[i + 1])
+        h = 1e-10 * max(kc, 1e-3)
+        lo, hi = max(kc - h, float(mids[i])), min(kc + h, float(mids[i + 1]))
+        if excess(lo) * excess(hi) < 0:
+            edges.append(kc)  # confirmed within h by the dense spectrum
+        else:
+            edges.append(_edge(excess, float(mids[i]), float(mids[i + 1])))
+    return GainScan(ks, rho, _intervals(0.0, k_max, bool(st[0]), edges))
 
 
 def critical_damping(
@@ -447,10 +602,22 @@ def critical_damping(
     it is unstable even at ``zeta_max``. [-]
 
     (A bisection, not Brent's method: rho(zeta) - 1 is flat on the stable side, where
-    the slow PI root holds rho at 1 - 5e-5, and Brent took 45 spectra where this takes 34.)"""
+    the slow PI root holds rho at 1 - 5e-5, and Brent took 45 spectra where this takes 34.)
+
+    The held plant is affine in the modal damping ratio (the modal damping
+    2 zeta omega_n enters F, H and J linearly), so it is built twice (zeta = 0 and
+    zeta_max), checked at zeta_max / 2 against a direct build (1e-12 relative), and
+    interpolated at each step; a failed check builds each step directly."""
+
+    T = params.sample_time if sample_time is None else sample_time
+    plant_at = _damping_family(params, n_modes, zeta_max)
 
     def stable(z: float) -> bool:
-        lp = sampled_loop(params.replace(damping_ratio=z), sample_time, n_modes)
+        pz = params.replace(damping_ratio=z)
+        if plant_at is None:
+            lp = sampled_loop(pz, T, n_modes)
+        else:
+            lp = _build_sampled_loop(pz, float(T), n_modes, True, False, None, plant_at(z))
         return lp.spectral_radius(gains) < 1.0
 
     if not stable(zeta_max):
@@ -465,3 +632,29 @@ def critical_damping(
         else:
             lo = mid
     return hi
+
+
+def _damping_family(params: ArmParams, n_modes: int, zeta_max: float) -> Any:
+    """zeta -> the held plant at damping ratio zeta, by linear interpolation between
+    two builds, or None when the plant is not affine in zeta to 1e-12 (relative)."""
+    import dataclasses
+
+    h0 = held_plant(params.replace(damping_ratio=0.0), n_modes)
+    h1 = held_plant(params.replace(damping_ratio=zeta_max), n_modes)
+    fields = ("F", "H", "J", "Jv", "Cy")
+
+    def at(z: float) -> HeldPlant:
+        w = z / zeta_max
+        new = {f: (1.0 - w) * getattr(h0, f) + w * getattr(h1, f) for f in fields}
+        cout = {k: (1.0 - w) * h0.Cout[k] + w * h1.Cout[k] for k in h0.Cout}
+        return dataclasses.replace(h0, Cout=cout, **new)
+
+    hm, direct = (
+        at(0.5 * zeta_max),
+        held_plant(params.replace(damping_ratio=0.5 * zeta_max), n_modes),
+    )
+    for f in fields:
+        a, b = getattr(hm, f), getattr(direct, f)
+        if not np.allclose(a, b, rtol=1e-12, atol=1e-12 * max(1.0, float(np.abs(b).max()))):
+            return None
+    return at

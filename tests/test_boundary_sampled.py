@@ -121,3 +121,67 @@ def test_delay_adds_a_state(paper):
     assert lp.closed_loop(Gains(0.1, 79.2, 0.5)).shape[0] == len(lp.state_names)
     with pytest.raises(ValueError, match="sample_time"):
         sampled_loop(paper, 0.0, 4)
+
+
+_SCAN_CASES = [
+    # (params changes, k1, k2, k_max, N)
+    ({}, 79.2, 0.5, 3.0, 16),  # undamped: poles on the unit circle
+    ({"damping_ratio": 0.01}, 79.2, 0.5, 6.0, 16),
+    ({"damping_ratio": 0.01, "sensor": "gauges"}, 79.2, 0.5, 6.0, 16),
+    ({"damping_ratio": 0.01, "motor_lag": 0.005}, 79.2, 0.5, 6.0, 32),  # deflated tiny roots
+    ({"damping_ratio": 0.02, "motor": "torque", "motor_lag": 0.01}, 79.2, 0.5, 6.0, 8),
+    ({"damping_ratio": 0.03, "controller": "strain"}, 300.0, 5.0, 30.0, 8),
+    ({"damping_ratio": 0.02, "input_delay": 0.004}, 79.2, 0.5, 30.0, 8),
+    # stable intervals away from k = 0 (found by a random search of 150 loops, all agreeing)
+    (
+        {"damping_ratio": 0.03, "motor_lag": 0.002, "input_delay": 0.002},
+        2898.186,
+        168.67,
+        11.096,
+        6,
+    ),
+    ({"damping_ratio": 0.1}, 2835.074, 48.771, 34.23, 6),
+    (
+        {"damping_ratio": 0.1, "motor_lag": 0.01, "sensor": "gauges", "input_delay": 0.002},
+        2686.422,
+        137.902,
+        30.45,
+        6,
+    ),
+]
+
+
+@pytest.mark.parametrize("changes,k1,k2,k_max,n", _SCAN_CASES)
+def test_root_locus_scan_equals_the_grid_scan(paper, changes, k1, k2, k_max, n):
+    # oracle: rho(A_cl) on a 2001-point grid, each sign change of rho - 1 refined by Brent
+    p = paper.replace(**changes)
+    grid = scan_shear_gain(p, k1, k2, n_modes=n, k_max=k_max, n_grid=2001, method="grid")
+    locus = scan_shear_gain(p, k1, k2, n_modes=n, k_max=k_max)
+    assert len(locus.intervals) == len(grid.intervals)
+    if grid.intervals:
+        np.testing.assert_allclose(locus.intervals, grid.intervals, rtol=1e-9, atol=1e-12)
+    if grid.critical_gain is None:
+        assert locus.critical_gain is None
+    else:
+        assert locus.critical_gain == pytest.approx(grid.critical_gain, rel=1e-9)
+    assert locus.k.size < 50  # a few spectra, not a grid
+
+
+def test_critical_damping_on_the_interpolated_plant(paper):
+    from shearopt.sampled import _damping_family, critical_damping, held_plant
+
+    at = _damping_family(paper, 8, 0.2)
+    assert at is not None
+    for z in (0.003, 0.0071, 0.15):
+        direct = held_plant(paper.replace(damping_ratio=z), 8)
+        for f in ("F", "H", "J", "Jv", "Cy"):
+            np.testing.assert_allclose(getattr(at(z), f), getattr(direct, f), rtol=1e-12, atol=1e-9)
+    gains = Gains(0.85, 79.2, 0.5)
+    z = critical_damping(paper, gains, n_modes=8, tol=1e-5)
+    assert z is not None
+
+    # oracle: the loop built directly (no interpolation) either side of the answer
+    def rho(zeta):
+        return sampled_loop(paper.replace(damping_ratio=zeta), n_modes=8).spectral_radius(gains)
+
+    assert rho(z) < 1.0 < rho(z - 2e-5)

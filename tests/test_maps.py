@@ -180,3 +180,44 @@ def test_binned_tail_law_gives_the_same_map_as_per_point(monkeypatch):
     per_point = kernel.compute_chunk(cfg, g)
     for name, v in binned.items():
         assert np.array_equal(v, per_point[name], equal_nan=v.dtype.kind == "f"), name
+
+
+_CHECK_CASES = {
+    "continuous": (ArmParams.paper(), None),
+    "continuous, modal damping": (ArmParams.paper().replace(damping_ratio=0.01), None),
+    "continuous, Kelvin-Voigt": (ArmParams.paper().replace(kelvin_voigt=1e-4), None),
+    "continuous, lagged servo": (ArmParams.paper().replace(motor_lag=0.003), None),
+    "continuous, torque drive": (
+        ArmParams.paper().replace(motor="torque", motor_lag=0.01, damping_ratio=0.005),
+        None,
+    ),
+    "sampled": (ArmParams.paper().replace(damping_ratio=0.01), 0.008),
+    "sampled, undamped": (ArmParams.paper(), 0.008),
+    "sampled, lag": (ArmParams.paper().replace(damping_ratio=0.01, motor_lag=0.002), 0.008),
+    "sampled, fractional delay": (
+        ArmParams.paper().replace(damping_ratio=0.01, input_delay=0.003),
+        0.008,
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(_CHECK_CASES))
+def test_selective_resolution_check_equals_checking_every_root(case):
+    # the 2N check runs only on roots that can decide a variable (maps.kernel._check_roots);
+    # oracle: the same chunk with every root checked at 2N (full_check=True)
+    from shearopt.maps.kernel import MapConfig, _eigvals, compute_chunk
+
+    params, T = _CHECK_CASES[case]
+    cfg = MapConfig(params, 8, True, T, False)
+    rng = np.random.default_rng(11)
+    g = np.column_stack([rng.uniform(-1, 5, 300), rng.uniform(0, 200, 300), rng.uniform(0, 5, 300)])
+    ev, _ = _eigvals(cfg, g)
+    full = compute_chunk(cfg, g, roots=ev, full_check=True)
+    sel = compute_chunk(cfg, g, roots=ev)
+    for name, a in full.items():
+        b = sel[name]
+        if a.dtype.kind == "f":
+            same = np.isclose(a, b, rtol=1e-12, atol=0.0) | (np.isnan(a) & np.isnan(b))
+        else:
+            same = a == b
+        assert same.all(), (name, int((~same).sum()))

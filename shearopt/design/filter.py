@@ -23,7 +23,12 @@ from numpy.typing import NDArray
 from ..params import Gains
 from ..sampled import SampledLoop
 
-__all__ = ["ShearFilter", "filtered_closed_loop", "filtered_spectral_radius"]
+__all__ = [
+    "ShearFilter",
+    "filtered_closed_loop",
+    "filtered_closed_loops",
+    "filtered_spectral_radius",
+]
 
 Array = NDArray[Any]
 
@@ -42,7 +47,9 @@ class ShearFilter:
             raise ValueError("ShearFilter: b and a must be three finite numbers each [-]")
         if a[0] != 1.0:
             raise ValueError(f"ShearFilter: a[0] must be 1 [-], got {a[0]!r}")
-        if np.any(np.abs(np.roots(a)) >= 1.0):
+        # Jury's test for z^2 + a1 z + a2: both roots inside the unit circle iff
+        # |a2| < 1 and |a1| < 1 + a2 (closed form: np.roots costs an eigensolver call)
+        if not (abs(a[2]) < 1.0 and abs(a[1]) < 1.0 + a[2]):
             raise ValueError("ShearFilter: the poles must lie inside the unit circle [-]")
         object.__setattr__(self, "b", b)
         object.__setattr__(self, "a", a)
@@ -99,6 +106,29 @@ def filtered_closed_loop(
     A[n] = b1 * srow - a1 * frow
     A[n, n + 1] += 1.0
     A[n + 1] = b2 * srow - a2 * frow
+    return A
+
+
+def filtered_closed_loops(loop: SampledLoop, gains: Array, filters: Array) -> Array:
+    """:func:`filtered_closed_loop` for P candidates at once: gains (P, 3), filters
+    (P, 5) in the layout of :attr:`ShearFilter.coefficients` (not re-validated)."""
+    g = np.atleast_2d(np.asarray(gains, dtype=float))
+    f = np.atleast_2d(np.asarray(filters, dtype=float))
+    k, k1, k2 = g[:, 0], g[:, 1], g[:, 2]
+    b0, b1, b2, a1, a2 = f.T
+    Ad, Bd, Cy = loop.Ad, loop.Bd, loop.Cy
+    n, P = Ad.shape[0], g.shape[0]
+    srow = np.concatenate([Cy[2], [0.0, 0.0]])
+    frow = b0[:, None] * srow[None, :]
+    frow[:, n] += 1.0
+    base = np.concatenate([Cy[0], [0.0, 0.0]]), np.concatenate([Cy[1], [0.0, 0.0]])
+    vrow = -k1[:, None] * base[0] - k2[:, None] * base[1] - k[:, None] * frow
+    A = np.zeros((P, n + 2, n + 2))
+    A[:, :n, :n] = Ad
+    A[:, :n] += Bd[None, :, None] * vrow[:, None, :]
+    A[:, n] = b1[:, None] * srow - a1[:, None] * frow
+    A[:, n, n + 1] += 1.0
+    A[:, n + 1] = b2[:, None] * srow - a2[:, None] * frow
     return A
 
 

@@ -22,7 +22,7 @@ from ..params import ArmParams, Gains
 from ..sampled import SampledLoop, sampled_loop
 from ..simulate import simulate
 from .batched import BatchedLoop, step_metrics
-from .filter import ShearFilter, filtered_closed_loop
+from .filter import ShearFilter, filtered_closed_loop, filtered_closed_loops
 from .spec import DesignSpec
 
 __all__ = ["design_metrics", "batch_metrics", "radii"]
@@ -132,12 +132,7 @@ def batch_radii(
         m0, mg = loop.affine()
         mats = m0[None] + np.einsum("pi,ijk->pjk", g, mg)
     else:
-        mats = np.stack(
-            [
-                filtered_closed_loop(loop, gi, ShearFilter((f[0], f[1], f[2]), (1.0, f[3], f[4])))
-                for gi, f in zip(g, np.atleast_2d(filters))
-            ]
-        )
+        mats = filtered_closed_loops(loop, g, np.broadcast_to(filters, (g.shape[0], 5)))
     z = np.linalg.eigvals(mats)
     mag = np.abs(z)
     osc = np.abs(z.imag) > 1e-9 * np.maximum(mag, 1e-300)

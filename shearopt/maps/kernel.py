@@ -259,13 +259,110 @@ def _eigvals(cfg: MapConfig, gains: NDArray[Any]) -> tuple[NDArray[Any], NDArray
     return ev, ok
 
 
+def _rates(v: NDArray[Any], sampled: bool, T: float) -> NDArray[Any]:
+    """Continuous-time values of roots v: v itself, or ln(z) / T (sampled). [s^-1]"""
+    if not sampled:
+        return v
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.log(np.where(np.abs(v) == 0, 1e-300, v).astype(complex)) / T  # type: ignore[no-any-return]
+
+
+def _polish_and_drift(
+    cfg: MapConfig, pr: _Prepared, g: NDArray[Any], v: NDArray[Any], trivial: NDArray[Any]
+) -> tuple[NDArray[Any], NDArray[Any]]:
+    """Newton on D_N from the N-mode roots (kept where it moves them by more than 1e-3),
+    then on D_2N from there: (polished roots, |2N value - N value|, inf where Newton
+    failed). Roots of one row belong to the point of that row of g."""
+    v1, _ = newton_batch(pr.fn, v, g, iterations=8)
+    moved = np.abs(v1 - v) > 1e-3 * np.maximum(np.abs(v), pr.omega1 * 1e-6)
+    v1 = np.where(moved | ~np.isfinite(v1) | trivial, v, v1)
+    v2, _ = newton_batch(pr.fn2, v1, g, iterations=10)
+    return v1, np.where(np.isfinite(v2), np.abs(v2 - v1), np.inf)
+
+
+#: roots per point checked first at 2N: the largest real parts and the least damped
+CHECK_FIRST = 3
+
+
+def _check_roots(
+    cfg: MapConfig,
+    pr: _Prepared,
+    g: NDArray[Any],
+    v: NDArray[Any],
+    trivial: NDArray[Any],
+    full: bool = False,
+) -> tuple[NDArray[Any], NDArray[Any]]:
+    """Polished roots and their 2N drift, computed only for the roots that can decide
+    a map variable; the others keep their N-mode value and drift inf (unresolved).
+
+    The variables read the polished value of resolved roots only: the rate is the
+    largest real part, the verdict also asks that no unresolved root lies at or above
+    it, zeta_min is the least damping ratio of the oscillatory ones, rate_vibration
+    their largest real part. A root whose N-mode value lies (with a 1e-6 relative
+    margin, far above the polish's change) below the rate, above zeta_min and below
+    rate_vibration of the roots checked so far changes none of them, resolved or not:
+    the checked roots only raise the rate and rate_vibration and lower zeta_min. So
+    the largest-real-part and least-damped roots of each point are checked first, then
+    every root that could still matter, until none is left; the variables equal those
+    of checking every root (``full=True``; ``tests/test_maps.py`` compares)."""
+    sampled = cfg.sample_time is not None
+    T = float(cfg.sample_time) if sampled else 1.0  # type: ignore[arg-type]
+    v1 = v.copy()
+    drift = np.full(v.shape, np.inf)
+    if full:
+        todo = np.ones(v.shape, dtype=bool)
+    else:
+        lam0 = _rates(v, sampled, T)
+        re0 = np.where(np.isfinite(lam0.real), lam0.real, np.inf)
+        mag0 = np.abs(lam0)
+        osc0 = lam0.imag > 1e-9 * np.maximum(mag0, 1.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            zeta0 = np.where(osc0, -lam0.real / mag0, np.inf)
+        k = min(CHECK_FIRST, v.shape[1])
+        todo = np.zeros(v.shape, dtype=bool)
+        rows = np.arange(v.shape[0])[:, None]
+        todo[rows, np.argsort(-re0, axis=1)[:, :k]] = True
+        todo[rows, np.argsort(zeta0, axis=1)[:, :k]] = True
+        todo |= ~np.isfinite(lam0)
+    checked = np.zeros(v.shape, dtype=bool)
+    while np.any(todo):
+        r, c = np.nonzero(todo)
+        pv, dr = _polish_and_drift(cfg, pr, g[r], v[r, c][:, None], trivial[r, c][:, None])
+        v1[r, c], drift[r, c] = pv[:, 0], dr[:, 0]
+        checked |= todo
+        if full:
+            break
+        scale = np.maximum(
+            np.abs(v1), (1e-6 if not sampled else 1e-9) * (pr.omega1 if not sampled else 1.0)
+        )
+        res = checked & ((drift <= cfg.drift_tol * scale) | trivial)
+        loose = checked & ((drift <= 1e-3 * scale) | trivial)
+        lam = _rates(v1, sampled, T)
+        rate = np.where(res, lam.real, -np.inf).max(axis=1, keepdims=True)
+        osc = loose & (lam.imag > 1e-9 * np.maximum(np.abs(lam), 1.0))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            zmin = np.where(osc, -lam.real / np.abs(lam), np.inf).min(axis=1, keepdims=True)
+        rv = np.where(osc, lam.real, -np.inf).max(axis=1, keepdims=True)
+        marg = 1e-6 * (np.abs(lam0) + np.abs(rate) + 1e-9)
+        marg = np.where(np.isfinite(marg), marg, np.inf)
+        relevant = (
+            (re0 >= rate - marg)
+            | (osc0 & (zeta0 <= zmin + 1e-6 * np.abs(zmin) + 1e-12))
+            | (osc0 & (re0 >= rv - marg))
+        )
+        todo = relevant & ~checked
+    return v1, drift
+
+
 def compute_chunk(
-    cfg: MapConfig, gains: NDArray[Any], roots: Any = None
+    cfg: MapConfig, gains: NDArray[Any], roots: Any = None, full_check: bool = False
 ) -> dict[str, NDArray[Any]]:
     """Evaluate one chunk: gains of shape (n_pts, 3) = (k, k1, k2). ``roots`` may supply
     the N-mode eigenvalues; else ``cfg.kernel`` decides: dense eigvals, or the
     structured kernel (:func:`shearopt.maps.aberth.structured_roots`, continuation
-    along the chunk's grid, dense fallback per point)."""
+    along the chunk's grid, dense fallback per point). The 2N resolution check runs on
+    the roots that can decide a variable (:func:`_check_roots`; ``full_check=True``:
+    on every root, the same variables)."""
     gains = np.asarray(gains, dtype=float)
     pr = prepare(cfg)
     if roots is None and cfg.kernel == "structured":
@@ -287,21 +384,13 @@ def compute_chunk(
     sampled = cfg.sample_time is not None
     # structural zeros of the sampled loop (the held velocity, the delay state) are exact
     trivial = np.abs(v) < 1e-10 if sampled else np.zeros(v.shape, dtype=bool)
-    v1, st1 = newton_batch(pr.fn, v, g, iterations=8)
-    moved = np.abs(v1 - v) > 1e-3 * np.maximum(np.abs(v), pr.omega1 * 1e-6)
-    v1 = np.where(moved | ~np.isfinite(v1) | trivial, v, v1)
-    v2, _ = newton_batch(pr.fn2, v1, g, iterations=10)
+    T = float(cfg.sample_time) if sampled else 1.0  # type: ignore[arg-type]
+    v1, drift = _check_roots(cfg, pr, g, v, trivial, full_check)
     scale = np.maximum(
         np.abs(v1), (1e-6 if not sampled else 1e-9) * (pr.omega1 if not sampled else 1.0)
     )
-    drift = np.where(np.isfinite(v2), np.abs(v2 - v1), np.inf)
     resolved = (drift <= cfg.drift_tol * scale) | trivial
-    T = float(cfg.sample_time) if sampled else 1.0  # type: ignore[arg-type]
-    if sampled:
-        with np.errstate(divide="ignore"):
-            lam = np.log(np.where(np.abs(v1) == 0, 1e-300, v1).astype(complex)) / T
-    else:
-        lam = v1
+    lam = _rates(v1, sampled, T)
     # drift in rate units (sampled: d ln|z| / T = d|z| / (|z| T))
     if sampled:
         with np.errstate(over="ignore", divide="ignore"):
