@@ -8,7 +8,7 @@ candidates cost about as much as a handful of ``simulate`` calls, and the output
 between samples (T / n_sub) come from the same products. The recursion is the one of
 :func:`shearopt.simulate.simulate` (measure at t_j, hold V on [t_j, t_j + T), the
 integral as the controller's running sum, the computation delay, the saturation), so
-a candidate's metrics equal ``design_metrics`` on it (``tests/test_design.py``).
+a candidate's responses equal ``simulate`` on it (``tests/test_batched.py``).
 
 The digital shear filter F(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2) acts
 on the sampled sensor signal before the gain k (scipy.signal's convention).
@@ -71,6 +71,12 @@ class BatchedLoop:
             self.R_tip = ct @ E  # (n_sub, n): tip at t_j + i delta from the state after the jump
             self.R_x = cx @ E
             self.g_tip, self.g_x = G @ ct, G @ cx
+            # one period as one product: with post = xi J^T + V Jv (+ bump in the sum I),
+            # [xi_{j+1} | tip | x] = post [E_T^T | R_tip^T | R_x^T] + V [G_T | g_tip | g_x]
+            out_m = np.hstack([E[-1].T, self.R_tip.T, self.R_x.T])
+            self.W_xi = hp.J.T @ out_m
+            self.W_v = hp.Jv @ out_m + np.concatenate([G[-1], self.g_tip, self.g_x])
+            self.W_bump = out_m[1].copy()
         else:
             # switch at t_j + f T: the sub-steps before it start from the sample, after it
             # from the jump
@@ -138,28 +144,35 @@ class BatchedLoop:
         xx = np.empty((P, n_s, ns))
         volts = np.empty((P, n_s))
         diverged = np.zeros(P, dtype=bool)
-        ET, GT = self.E[-1].T, self.G[-1]
+        cy_si = np.column_stack([cy[2], cy[1]])
+        ff = rdot / c  # the feedforward voltage
         # a diverging candidate overflows before it is marked; the others are unaffected
         with np.errstate(over="ignore", invalid="ignore"):
             for j in range(n_s):
-                x_j = xi[:, 0]
-                sig = xi @ cy[2]
-                sf = b0 * sig + b1 * s1 + b2 * s2 - a1 * f1 - a2 * f2
-                s2, s1, f2, f1 = s1, sig, f1, sf
-                v = rdot[:, j] / c - k1 * (x_j - r[:, j]) - k2 * (xi @ cy[1]) - k * sf
+                err = xi[:, 0] - r[:, j]
+                sig_i = xi @ cy_si  # (P, 2): the sensor signal and the sum I
+                sig = sig_i[:, 0]
+                if filters is None:
+                    sf = sig
+                else:
+                    sf = b0 * sig + b1 * s1 + b2 * s2 - a1 * f1 - a2 * f2
+                    s2, s1, f2, f1 = s1, sig, f1, sf
+                v = ff[:, j] - k1 * err - k2 * sig_i[:, 1] - k * sf
                 if lim is not None:
                     v = np.clip(v, -lim, lim)
                 volts[:, j] = v
-                buf = np.concatenate([v[:, None], buf[:, :-1]], axis=1)  # buf[:, i] = V_{j-i}
-                v_new = buf[:, m]
-                v_old = buf[:, m + 1]
-                bump = T * (x_j - r[:, j])
+                if m == 0 and f == 0.0:
+                    v_new = v
+                else:
+                    buf = np.concatenate([v[:, None], buf[:, :-1]], axis=1)  # buf[:, i] = V_{j-i}
+                    v_new = buf[:, m]
+                    v_old = buf[:, m + 1]
+                bump = T * err
                 if f == 0.0:
-                    post = xi @ JT + v_new[:, None] * Jv
-                    post[:, 1] += bump
-                    tip[:, j] = post @ self.R_tip.T + v_new[:, None] * self.g_tip
-                    xx[:, j] = post @ self.R_x.T + v_new[:, None] * self.g_x
-                    xi = post @ ET + v_new[:, None] * GT
+                    out = xi @ self.W_xi + v_new[:, None] * self.W_v + bump[:, None] * self.W_bump
+                    tip[:, j] = out[:, n : n + ns]
+                    xx[:, j] = out[:, n + ns :]
+                    xi = out[:, :n]
                 else:
                     start = xi.copy()
                     start[:, 1] += bump

@@ -108,7 +108,8 @@ def batch_metrics(
     cart = step_metrics(out["t"], out["x"], target, spec.band)
     div = out["diverged"]
     half = out["t"] >= tf / 2
-    defl = out["tip"][:, half] - out["x"][:, half]
+    with np.errstate(invalid="ignore"):  # inf - inf of a diverged candidate (marked)
+        defl = out["tip"][:, half] - out["x"][:, half]
     res = {
         "tip_settling_s": np.where(div, np.inf, tip["settling_s"]),
         "tip_settling_cont_s": np.where(div, np.inf, tip["settling_cont_s"]),
