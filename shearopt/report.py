@@ -594,8 +594,19 @@ def _run_section(name: str, out: Path, quick: bool) -> Section:
     return sec
 
 
-#: The costliest sections first, so that two workers finish together (measured order).
-_COST_ORDER = ("sampled", "validation", "optimization", "maps", "delay", "figures", "bounds")
+#: The costliest sections first, so that two processes finish together (measured order,
+#: full and quick runs; the first goes to the worker, which starts about 1 s late).
+_COST_ORDER = ("optimization", "sampled", "validation", "maps", "delay", "figures", "bounds")
+_COST_ORDER_QUICK = (
+    "validation",
+    "optimization",
+    "figures",
+    "maps",
+    "delay",
+    "spectrum",
+    "bounds",
+    "sampled",
+)
 
 
 def reproduce(
@@ -639,7 +650,8 @@ def reproduce(
         # this process computes too (its imports and caches are warm): n_work - 1
         # workers; whichever process is free takes the costliest section still pending
         # (a worker's next section is submitted from its done-callback)
-        pending = sorted(names, key=lambda n: _COST_ORDER.index(n) if n in _COST_ORDER else 99)
+        order = _COST_ORDER_QUICK if quick else _COST_ORDER
+        pending = sorted(names, key=lambda n: order.index(n) if n in order else 99)
         n_pool = n_work - 1
         pool = process_pool(n_pool, sharing=n_work)
         lock = threading.Lock()

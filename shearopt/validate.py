@@ -51,7 +51,7 @@ def _beam_decay(sp: Any) -> float:
 def claim1(quick: bool) -> Claim:
     from .exact import exact_spectrum
 
-    ks = [0.01, 0.1, 1.0, 10.0, 30.0, 100.0] if not quick else [0.01, 1.0, 30.0, 100.0]
+    ks = [0.01, 0.1, 1.0, 10.0, 30.0, 100.0] if not quick else [0.01, 1.0, 100.0]
     rates, limits = {}, {}
     for k in ks:
         sp = exact_spectrum(PAPER, Gains(k, 0.0, 0.0), omega_max=3000.0)
@@ -175,7 +175,7 @@ def claim4(quick: bool) -> Claim:
 
     lam = first_eigenvalue(PAPER)
     rng = np.random.default_rng(4)
-    n = 200 if quick else 3000
+    n = 100 if quick else 3000
     k = 10 ** rng.uniform(-3, 1.7, n)
     k1 = 10 ** rng.uniform(-4, 4, n)
     k2 = 10 ** rng.uniform(-3, 5, n)
