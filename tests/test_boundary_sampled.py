@@ -151,7 +151,13 @@ _SCAN_CASES = [
 ]
 
 
-@pytest.mark.parametrize("changes,k1,k2,k_max,n", _SCAN_CASES)
+@pytest.mark.parametrize(
+    "changes,k1,k2,k_max,n",
+    [
+        c if i in (1, 7) else pytest.param(*c, marks=pytest.mark.slow)
+        for i, c in enumerate(_SCAN_CASES)
+    ],
+)
 def test_root_locus_scan_equals_the_grid_scan(paper, changes, k1, k2, k_max, n):
     # oracle: rho(A_cl) on a 2001-point grid, each sign change of rho - 1 refined by Brent
     p = paper.replace(**changes)

@@ -201,7 +201,13 @@ _CHECK_CASES = {
 }
 
 
-@pytest.mark.parametrize("case", list(_CHECK_CASES))
+@pytest.mark.parametrize(
+    "case",
+    [
+        c if c in ("continuous", "sampled") else pytest.param(c, marks=pytest.mark.slow)
+        for c in _CHECK_CASES
+    ],
+)
 def test_selective_resolution_check_equals_checking_every_root(case):
     # the 2N check runs only on roots that can decide a variable (maps.kernel._check_roots);
     # oracle: the same chunk with every root checked at 2N (full_check=True)
