@@ -506,17 +506,22 @@ def _circle_transfer(a0: NDArray[Any], b: NDArray[Any], r: NDArray[Any]) -> Any:
 
     def g(z: NDArray[Any]) -> NDArray[Any]:
         zc = z[:, None]
-        zp = zc ** (-powers[None, :])  # (M, K)
-        out = (r1[None, :] * (b1[None, :] + zp @ c1) / (zc - lam[None, :])).sum(axis=1)
-        return out + zp @ d  # type: ignore[no-any-return]
+        with np.errstate(divide="ignore", invalid="ignore"):  # z on a pole: inf / NaN
+            zp = zc ** (-powers[None, :])  # (M, K)
+            out = (r1[None, :] * (b1[None, :] + zp @ c1) / (zc - lam[None, :])).sum(axis=1)
+            return out + zp @ d  # type: ignore[no-any-return]
 
     # test points in the 16 widest gaps between the angles of the poles (near a pole on
     # the circle the direct solve is no more accurate than this form)
-    ang = np.sort(np.concatenate([[0.0, np.pi], np.abs(np.angle(lam))]))
+    ang = np.unique(np.concatenate([[0.0, np.pi], np.abs(np.angle(lam))]))
     gap = np.argsort(np.diff(ang))[::-1][:16]
     zt = np.exp(1j * 0.5 * (ang[gap] + ang[gap + 1]))
-    direct = np.array([r @ np.linalg.solve(q * np.eye(n) - a0, b) for q in zt])
-    if not np.all(np.abs(g(zt) - direct) <= 1e-5 * np.abs(direct).max()):
+    try:
+        direct = np.array([r @ np.linalg.solve(q * np.eye(n) - a0, b) for q in zt])
+    except np.linalg.LinAlgError:
+        return None
+    gt = g(zt)
+    if not (np.all(np.isfinite(gt)) and np.all(np.abs(gt - direct) <= 1e-5 * np.abs(direct).max())):
         return None
     return g
 
@@ -554,10 +559,15 @@ def _locus_crossings(
 
     def g_direct(t: float) -> complex:
         q = np.exp(1j * t)
-        return complex(r @ np.linalg.solve(q * eye - a0, b))
+        try:
+            return complex(r @ np.linalg.solve(q * eye - a0, b))
+        except np.linalg.LinAlgError:  # on a pole of G
+            return complex(np.nan, np.nan)
 
     for j in np.flatnonzero(np.sign(gi[1:]) * np.sign(gi[:-1]) < 0):
         t = brentq(im_g, th[j], th[j + 1], xtol=1e-15, rtol=1e-15)
+        if not np.isfinite(im_g(t)):
+            t = 0.5 * (th[j] + th[j + 1])  # a pole between the samples: kept as a candidate
         # polished on the directly solved G (the pole-residue form is good to ~1e-10)
         lo, hi = max(t - 1e-7, th[j]), min(t + 1e-7, th[j + 1])
         if g_direct(lo).imag * g_direct(hi).imag < 0:

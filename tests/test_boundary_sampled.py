@@ -127,6 +127,8 @@ _SCAN_CASES = [
     # (params changes, k1, k2, k_max, N)
     ({}, 79.2, 0.5, 3.0, 16),  # undamped: poles on the unit circle
     ({"damping_ratio": 0.01}, 79.2, 0.5, 6.0, 16),
+    # k2 = 0: an eigenvalue exactly at z = 1 (a pole of G on the circle), few angle gaps
+    ({"damping_ratio": 0.01}, 79.2, 0.0, 6.0, 4),
     ({"damping_ratio": 0.01, "sensor": "gauges"}, 79.2, 0.5, 6.0, 16),
     ({"damping_ratio": 0.01, "motor_lag": 0.005}, 79.2, 0.5, 6.0, 32),  # deflated tiny roots
     ({"damping_ratio": 0.02, "motor": "torque", "motor_lag": 0.01}, 79.2, 0.5, 6.0, 8),
@@ -154,7 +156,7 @@ _SCAN_CASES = [
 @pytest.mark.parametrize(
     "changes,k1,k2,k_max,n",
     [
-        c if i in (1, 7) else pytest.param(*c, marks=pytest.mark.slow)
+        c if i in (1, 2, 8) else pytest.param(*c, marks=pytest.mark.slow)
         for i, c in enumerate(_SCAN_CASES)
     ],
 )
