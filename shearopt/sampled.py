@@ -619,6 +619,10 @@ def critical_damping(
     zeta_max), checked at zeta_max / 2 against a direct build (1e-12 relative), and
     interpolated at each step; a failed check builds each step directly."""
 
+    if not (np.isfinite(zeta_max) and 0.0 < zeta_max < 1.0):
+        raise ValueError(f"zeta_max must be in (0, 1) [-], got {zeta_max!r}")
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be finite and > 0 [-], got {tol!r}")
     T = params.sample_time if sample_time is None else sample_time
     plant_at = _damping_family(params, n_modes, zeta_max)
 

@@ -193,3 +193,11 @@ def test_critical_damping_on_the_interpolated_plant(paper):
         return sampled_loop(paper.replace(damping_ratio=zeta), n_modes=8).spectral_radius(gains)
 
     assert rho(z) < 1.0 < rho(z - 2e-5)
+
+
+@pytest.mark.parametrize("kw,word", [({"zeta_max": 0.0}, "zeta_max"), ({"tol": -1.0}, "tol")])
+def test_critical_damping_bad_input(paper, kw, word):
+    from shearopt.sampled import critical_damping
+
+    with pytest.raises(ValueError, match=word):
+        critical_damping(paper, Gains(0.85, 79.2, 0.5), n_modes=4, **kw)

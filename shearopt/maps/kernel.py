@@ -268,7 +268,7 @@ def _rates(v: NDArray[Any], sampled: bool, T: float) -> NDArray[Any]:
 
 
 def _polish_and_drift(
-    cfg: MapConfig, pr: _Prepared, g: NDArray[Any], v: NDArray[Any], trivial: NDArray[Any]
+    pr: _Prepared, g: NDArray[Any], v: NDArray[Any], trivial: NDArray[Any]
 ) -> tuple[NDArray[Any], NDArray[Any]]:
     """Newton on D_N from the N-mode roots (kept where it moves them by more than 1e-3),
     then on D_2N from there: (polished roots, |2N value - N value|, inf where Newton
@@ -327,7 +327,7 @@ def _check_roots(
     checked = np.zeros(v.shape, dtype=bool)
     while np.any(todo):
         r, c = np.nonzero(todo)
-        pv, dr = _polish_and_drift(cfg, pr, g[r], v[r, c][:, None], trivial[r, c][:, None])
+        pv, dr = _polish_and_drift(pr, g[r], v[r, c][:, None], trivial[r, c][:, None])
         v1[r, c], drift[r, c] = pv[:, 0], dr[:, 0]
         checked |= todo
         if full:
