@@ -280,6 +280,26 @@ def _polish_and_drift(
     return v1, np.where(np.isfinite(v2), np.abs(v2 - v1), np.inf)
 
 
+def _resolution(
+    cfg: MapConfig, pr: _Prepared, v1: NDArray[Any], drift: NDArray[Any], trivial: NDArray[Any]
+) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
+    """(scale, resolved, loose) of roots v1 with their 2N drift: resolved to
+    ``cfg.drift_tol`` relative (the verdict), loosely to 1e-3 (the vibration metrics);
+    the structural zeros count as resolved."""
+    sampled = cfg.sample_time is not None
+    scale = np.maximum(
+        np.abs(v1), (1e-6 if not sampled else 1e-9) * (pr.omega1 if not sampled else 1.0)
+    )
+    resolved = (drift <= cfg.drift_tol * scale) | trivial
+    loose = (drift <= 1e-3 * scale) | trivial
+    return scale, resolved, loose
+
+
+def _oscillatory(lam: NDArray[Any]) -> NDArray[Any]:
+    """Values in the upper half plane (one of each conjugate pair). [-]"""
+    return lam.imag > 1e-9 * np.maximum(np.abs(lam), 1.0)  # type: ignore[no-any-return]
+
+
 #: roots per point checked first at 2N: the largest real parts and the least damped
 CHECK_FIRST = 3
 
@@ -315,7 +335,7 @@ def _check_roots(
         lam0 = _rates(v, sampled, T)
         re0 = np.where(np.isfinite(lam0.real), lam0.real, np.inf)
         mag0 = np.abs(lam0)
-        osc0 = lam0.imag > 1e-9 * np.maximum(mag0, 1.0)
+        osc0 = _oscillatory(lam0)
         with np.errstate(invalid="ignore", divide="ignore"):
             zeta0 = np.where(osc0, -lam0.real / mag0, np.inf)
         k = min(CHECK_FIRST, v.shape[1])
@@ -332,14 +352,11 @@ def _check_roots(
         checked |= todo
         if full:
             break
-        scale = np.maximum(
-            np.abs(v1), (1e-6 if not sampled else 1e-9) * (pr.omega1 if not sampled else 1.0)
-        )
-        res = checked & ((drift <= cfg.drift_tol * scale) | trivial)
-        loose = checked & ((drift <= 1e-3 * scale) | trivial)
+        _, res, loose = _resolution(cfg, pr, v1, drift, trivial)
+        res &= checked
         lam = _rates(v1, sampled, T)
         rate = np.where(res, lam.real, -np.inf).max(axis=1, keepdims=True)
-        osc = loose & (lam.imag > 1e-9 * np.maximum(np.abs(lam), 1.0))
+        osc = loose & checked & _oscillatory(lam)
         with np.errstate(invalid="ignore", divide="ignore"):
             zmin = np.where(osc, -lam.real / np.abs(lam), np.inf).min(axis=1, keepdims=True)
         rv = np.where(osc, lam.real, -np.inf).max(axis=1, keepdims=True)
@@ -386,10 +403,7 @@ def compute_chunk(
     trivial = np.abs(v) < 1e-10 if sampled else np.zeros(v.shape, dtype=bool)
     T = float(cfg.sample_time) if sampled else 1.0  # type: ignore[arg-type]
     v1, drift = _check_roots(cfg, pr, g, v, trivial, full_check)
-    scale = np.maximum(
-        np.abs(v1), (1e-6 if not sampled else 1e-9) * (pr.omega1 if not sampled else 1.0)
-    )
-    resolved = (drift <= cfg.drift_tol * scale) | trivial
+    _, resolved, loose = _resolution(cfg, pr, v1, drift, trivial)
     lam = _rates(v1, sampled, T)
     # drift in rate units (sampled: d ln|z| / T = d|z| / (|z| T))
     if sampled:
@@ -419,8 +433,7 @@ def compute_chunk(
     tol = np.maximum(TOLERANCE, np.where(np.isfinite(dec_drift), dec_drift, np.inf))
     stable = converged & (decay > tol)
     # vibration metrics: oscillatory values resolved to 1e-3 (display accuracy)
-    loose = (drift <= 1e-3 * scale) | trivial
-    osc = loose & (lam.imag > 1e-9 * np.maximum(np.abs(lam), 1.0))
+    osc = loose & _oscillatory(lam)
     with np.errstate(invalid="ignore", divide="ignore"):
         zeta = np.where(osc, -lam.real / np.abs(lam), np.inf)
     j = np.argmin(zeta, axis=1)
