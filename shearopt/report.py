@@ -141,6 +141,10 @@ def section_bounds(out: Path, quick: bool) -> Section:
     rng = np.random.default_rng(0)
     n = 400 if quick else 4000
     k = 10 ** rng.uniform(-3, 1.7, n)
+    if quick:
+        # k from 64 log-spaced values: the tail law of the high modes is then evaluated
+        # 64 times instead of at some 350 bin edges (0.33 s instead of 1.2 s)
+        k = np.logspace(-3, 1.7, 64)[rng.integers(0, 64, n)]
     k1 = 10 ** rng.uniform(-4, 4, n)
     k2 = 10 ** rng.uniform(-3, 5, n)
     g = np.stack([k, k1, k2], 1)
@@ -165,7 +169,9 @@ def section_bounds(out: Path, quick: bool) -> Section:
         )
     )
     s.text.append(
-        "Random gains, log-uniform: k in [1e-3, 50], k1 in [1e-4, 1e4], k2 in [1e-3, 1e5]; "
+        f"{n} random gains, log-uniform: k in [1e-3, 50]"
+        + (" (64 log-spaced values)" if quick else "")
+        + ", k1 in [1e-4, 1e4], k2 in [1e-3, 1e5]; "
         "continuous loop, N = 16. The exact boundary for k, k2 > 0 is k1 = c l k2 k / alpha "
         "(a quarter of (18)'s lower bound) until sqrt(c k2) nears the first mode; (18)'s upper "
         "bound is no boundary."
@@ -476,7 +482,7 @@ def section_delay(out: Path, quick: bool) -> Section:
         "as tau_d -> 0 confirms each verdict in tests/test_delay.py; the root paths are drawn by "
         "studies/small_delay.py."
     )
-    n = 5 if quick else 10
+    n = 4 if quick else 10
     q = base.replace(kelvin_voigt=1e-4)
     dm = delay_margin_map(q, np.linspace(0.05, 2.0, n), np.linspace(10.0, 200.0, n), 0.5)
     with np.errstate(divide="ignore"):
@@ -603,8 +609,8 @@ _COST_ORDER_QUICK = (
     "figures",
     "maps",
     "delay",
-    "spectrum",
     "bounds",
+    "spectrum",
     "sampled",
 )
 

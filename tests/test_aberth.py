@@ -24,6 +24,9 @@ from shearopt.maps.aberth import continuation, numba_available, structured_roots
 from shearopt.maps.kernel import MapConfig, _eigvals, compute_chunk, prepare
 from shearopt.structure import newton_batch
 
+# numba compiles the kernel once per checkout (8 s): on one worker, not on both
+pytestmark = pytest.mark.xdist_group("numba")
+
 PAPER = ArmParams.paper()
 CASES = {
     "ideal": (PAPER, None, False),

@@ -1,13 +1,16 @@
 """Each verdict of shearopt validate, asserted (the test fails if a verdict changes)."""
 
+import copy
+
 import pytest
 
-from shearopt import validate
+# one worker computes the quick claims for this module and tests/test_scripts.py
+pytestmark = pytest.mark.xdist_group("quick_claims")
 
 
 @pytest.fixture(scope="module")
-def quick_claims():
-    return {c.number: c for c in validate.claims(quick=True)}
+def quick_claims(quick_claims_list):
+    return {c.number: c for c in copy.deepcopy(quick_claims_list)}
 
 
 @pytest.mark.slow

@@ -67,6 +67,7 @@ def test_map_command(tmp_path, capsys):
     assert d["points"] == 8 and (tmp_path / "map.nc").exists() and (tmp_path / "map.png").exists()
 
 
+@pytest.mark.xdist_group("numba")  # the kernel compiles once (see test_aberth.py)
 def test_map_command_structured_kernel_gives_the_dense_map(tmp_path, capsys):
     """--kernel structured: the same verdicts as the dense kernel (the kernels' roots are
     compared point by point in tests/test_aberth.py)."""

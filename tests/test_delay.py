@@ -68,21 +68,14 @@ def test_sampled_fractional_delay_converges_to_the_continuous_delay():
     assert errs[-1] < 1e-3
 
 
-def _root_tracking_tau(p, g, lo, hi, omega_max):
-    """The delay at which the exact spectral abscissa crosses zero: Brent's method on
-    abscissa(tau_d), continuous in tau_d, bracketed by a stable and an unstable delay.
-    The window stops at Re s = -50 1/s: only the roots near the axis decide, and the
-    argument principle still counts every root right of that line below omega_max."""
-    from scipy.optimize import brentq
-
-    def abscissa(t):
-        sp = exact_spectrum(
-            p.replace(input_delay=t), g, omega_max=omega_max, real_min=-50.0, tail=False
-        )
-        return sp.abscissa
-
-    assert abscissa(lo) < 0 < abscissa(hi)
-    return brentq(abscissa, lo, hi, xtol=1e-10 * hi, rtol=1e-10)
+def _abscissa(p, tau, omega_max):
+    """The exact spectral abscissa at input delay tau (argument-principle count, no loop
+    gain). The window stops at Re s = -50 1/s: only the roots near the axis decide, and
+    the argument principle still counts every root right of that line below omega_max."""
+    sp = exact_spectrum(
+        p.replace(input_delay=tau), G, omega_max=omega_max, real_min=-50.0, tail=False
+    )
+    return sp.abscissa
 
 
 @pytest.mark.slow
@@ -92,12 +85,19 @@ def _root_tracking_tau(p, g, lo, hi, omega_max):
 )
 def test_delay_margin_equals_root_tracking(params, omega_max):
     """tau* from the crossing frequencies of the loop gain against the delay at which the
-    exact spectral abscissa (argument-principle count, no loop gain) crosses zero."""
+    exact spectral abscissa (argument-principle count, no loop gain) crosses zero: it is
+    negative at 0.5 tau* and at (1 - 1e-6) tau*, positive at (1 + 1e-6) tau*, so (the
+    abscissa being continuous in the delay) the roots cross the axis within 1e-6 of tau*.
+    (Measured: +-3.3e-6 and +-1.8e-5 1/s at +-1e-6, against round-off near 1e-12.)"""
     dm = delay_margin(params, G, omega_max=1e5)
     assert 0 < dm.margin < 1.0 and dm.crossing_frequency < omega_max
-    # (stability can switch back at larger delays: bracket just past tau*)
-    tau = _root_tracking_tau(params, G, 0.5 * dm.margin, 1.05 * dm.margin, omega_max)
-    assert tau == pytest.approx(dm.margin, rel=1e-6)
+    m = dm.margin
+    assert _abscissa(params, 0.5 * m, omega_max) < 0
+    assert (
+        _abscissa(params, (1 - 1e-6) * m, omega_max)
+        < 0
+        < _abscissa(params, (1 + 1e-6) * m, omega_max)
+    )
 
 
 def test_high_frequency_loop_gain_closed_form():

@@ -1,6 +1,7 @@
 """Every study, figure script and notebook runs on a small setting with one key number
 asserted (the scikit-fem test_examples pattern)."""
 
+import copy
 import importlib.util
 import json
 import sys
@@ -69,9 +70,19 @@ def test_paper_figure_scripts(tmp_path, n, capsys):
 
 
 @pytest.mark.slow
-def test_reproduce_quick(tmp_path):
+@pytest.mark.xdist_group("quick_claims")
+def test_reproduce_quick(tmp_path, monkeypatch, quick_claims_list):
+    import shearopt.validate as validate
     from shearopt.cli import main
 
+    # the ten quick claims are those test_claims.py checks (computed once per process);
+    # the rest of the report is computed here
+    real = validate.claims
+    monkeypatch.setattr(
+        validate,
+        "claims",
+        lambda quick=False: copy.deepcopy(quick_claims_list) if quick else real(quick),
+    )
     # in this process (--workers 1: the test runner's workers already share the cores;
     # the worker-pool path is checked by test_report_sections_in_workers_give_...)
     argv = ["reproduce", "--quick", "--out", str(tmp_path), "--no-progress", "--workers", "1"]
@@ -178,20 +189,18 @@ def test_explore_notebook_executes(tmp_path):
 
 
 @pytest.mark.slow
-def test_claims_study_and_cli(tmp_path, capsys, monkeypatch):
-    """The study and the CLI around the claims: both print/write all ten, computed once
-    here (each claim's numbers are checked in test_claims.py, and the whole list again by
-    test_reproduce_quick)."""
+@pytest.mark.xdist_group("quick_claims")
+def test_claims_study_and_cli(tmp_path, capsys, monkeypatch, quick_claims_list):
+    """The study and the CLI around the claims: both print/write all ten (those of
+    test_claims.py, computed once per process; each claim's numbers are checked there)."""
     import shearopt.validate as validate
 
-    real = validate.claims
     calls = []
 
     def once(quick=False):
         calls.append(quick)
-        if len(calls) == 1:
-            once.result = real(quick)
-        return once.result
+        assert quick
+        return copy.deepcopy(quick_claims_list)
 
     monkeypatch.setattr(validate, "claims", once)
     mod = _load(ROOT / "studies" / "claims.py")

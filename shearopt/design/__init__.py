@@ -1,12 +1,31 @@
 """Motion design: the specification (``spec``), true metrics (``metrics``), stability
 certificates (``certificate``), gain optimization (``gains``) and convex reference
-shaping (``shaping``)."""
+shaping (``shaping``).
 
-from .certificate import certify
-from .gains import GainDesign, optimize_gains
-from .metrics import design_metrics
-from .shaping import shape_reference
-from .spec import DEFAULT_PARAMS, DesignSpec
+The names below are imported on first use, so that ``shearopt.design.spec`` (the
+command line's defaults) does not pull in the optimizer and scipy.optimize."""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the names, for type checkers
+    from .certificate import certify
+    from .gains import GainDesign, optimize_gains
+    from .metrics import design_metrics
+    from .shaping import shape_reference
+    from .spec import DEFAULT_PARAMS, DesignSpec
+
+_LAZY = {
+    "certify": "certificate",
+    "GainDesign": "gains",
+    "optimize_gains": "gains",
+    "design_metrics": "metrics",
+    "shape_reference": "shaping",
+    "DEFAULT_PARAMS": "spec",
+    "DesignSpec": "spec",
+}
 
 __all__ = [
     "DesignSpec",
@@ -17,3 +36,13 @@ __all__ = [
     "optimize_gains",
     "shape_reference",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'shearopt.design' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

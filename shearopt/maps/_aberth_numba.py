@@ -252,6 +252,7 @@ def _kernel(
     done = np.empty(n, np.bool_)
     last = np.empty(n)
     srep = np.empty(n)  # sum_j |1/(x_i - x_j)|_1 at the last Aberth step of root i
+    mag2 = np.empty(n)  # |x_i|^2 (the separation check)
     x = np.empty(n, np.complex128)
     top = np.empty(P, np.int64)
     srcs = np.full(P, -1, np.int64)  # the point each one started from (-1: dense seed)
@@ -366,11 +367,23 @@ def _kernel(
                 elif not (last[i] <= ntol * max(abs(x[i]), floor)):
                     ok = False
             if ok:
+                # |x_i - x_j| <= sep max(|x_i|, |x_j|, sep_floor), squared (no square
+                # roots: this O(n^2) check cost a sixth of the kernel at n = 69)
+                sep2 = sep * sep
+                f2 = sep_floor * sep_floor
                 for i in range(n):
-                    ai = abs(x[i])
+                    mag2[i] = x[i].real * x[i].real + x[i].imag * x[i].imag
+                for i in range(n):
+                    if not ok:
+                        break
+                    xi = x[i]
+                    ai = max(mag2[i], f2)
                     for j in range(i + 1, n):
-                        if abs(x[i] - x[j]) <= sep * max(ai, abs(x[j]), sep_floor):
+                        dr = xi.real - x[j].real
+                        di = xi.imag - x[j].imag
+                        if dr * dr + di * di <= sep2 * max(ai, mag2[j]):
                             ok = False
+                            break
         for i in range(n):
             z[pt, i] = x[i]
         conv[pt] = ok
