@@ -172,10 +172,26 @@ class Loop:
 def _first_quadrant_root(b4: ComplexArray) -> ComplexArray:
     """The fourth root of b4 with arg in [0, pi/2) (Re beta >= 0, Re(-i beta) >= 0)."""
     b = np.power(b4.astype(complex), 0.25)
-    ang = np.angle(b)
-    b = np.where(ang < 0, b * 1j, b)
+    # the principal root has Re > 0 (or b = 0), so arg(b) < 0 iff Im(b) < 0
+    b = np.where(b.imag < 0, b * 1j, b)
     b = np.where(np.angle(b) >= np.pi / 2 - 1e-15, b * -1j, b)
     return b
+
+
+def _roots(loop: Loop, s: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
+    """(beta^4, beta) at s, beta the first-quadrant root."""
+    b4 = loop.beta4(s)
+    return b4, _first_quadrant_root(b4)
+
+
+#: denominators of the Krylov power series' term ratios, rows j = 1..11 (n = 4 j):
+#: (n-3)(n-2)(n-1)n, (n-2)(n-1)n(n+1), (n-1)n(n+1)(n+2), n(n+1)(n+2)(n+3) (exact floats)
+_KRYLOV_DEN = np.array(
+    [
+        [float(np.prod(np.arange(n + a, n + a + 4))) for a in (-3, -2, -1, 0)]
+        for n in range(4, 48, 4)
+    ]
+)
 
 
 def _krylov(b: ComplexArray, b4: ComplexArray, r: float) -> tuple[ComplexArray, ...]:
@@ -193,15 +209,15 @@ def _krylov(b: ComplexArray, b4: ComplexArray, r: float) -> tuple[ComplexArray, 
     k4 = (sh - si) / (2 * bs**3)
     if np.any(small):
         z = np.where(small, b4 * r**4, 0.0)
-        s1, s2, s3, s4 = (np.ones_like(z) for _ in range(4))
-        t1, t2, t3, t4 = (np.ones_like(z) for _ in range(4))
-        for j in range(1, 12):
-            n = 4 * j
-            t1 = t1 * z / ((n - 3) * (n - 2) * (n - 1) * n)
-            t2 = t2 * z / ((n - 2) * (n - 1) * n * (n + 1))
-            t3 = t3 * z / ((n - 1) * n * (n + 1) * (n + 2))
-            t4 = t4 * z / (n * (n + 1) * (n + 2) * (n + 3))
-            s1, s2, s3, s4 = s1 + t1, s2 + t2, s3 + t3, s4 + t4
+        # the four series at once (rows): the same operations, element by element, as
+        # four separate recursions, in a quarter of the numpy calls
+        t = np.ones((4,) + z.shape, dtype=complex)
+        acc = np.ones((4,) + z.shape, dtype=complex)
+        den = _KRYLOV_DEN.reshape((11, 4) + (1,) * z.ndim)
+        for j in range(11):
+            t = t * z / den[j]
+            acc = acc + t
+        s1, s2, s3, s4 = acc
         k1 = np.where(small, s1, k1)
         k2 = np.where(small, r * s2, k2)
         k3 = np.where(small, r**2 * s3 / 2, k3)
@@ -235,11 +251,13 @@ def _signal_krylov(loop: Loop, b: ComplexArray, b4: ComplexArray) -> list[Comple
     return [b4 * k3 / eps, km1 / eps, k2 / eps]
 
 
-def _krylov_matrix(loop: Loop, s: ComplexArray, part: str = "all") -> ComplexArray:
-    """The 3 x 3 system in (X, A, B): rows U''(l) = 0, tip force, control."""
+def _krylov_matrix(
+    loop: Loop, s: ComplexArray, part: str = "all", roots: Any = None
+) -> ComplexArray:
+    """The 3 x 3 system in (X, A, B): rows U''(l) = 0, tip force, control. ``roots``:
+    (beta^4, beta) at ``s`` when the caller has them (:func:`_roots`)."""
     length, mt = loop.length, loop.tip_mass
-    b4 = loop.beta4(s)
-    b = _first_quadrant_root(b4)
+    b4, b = _roots(loop, s) if roots is None else roots
     K1, K2, K3, K4 = _krylov(b, b4, length)
     lam, stiff = loop.inertia(s), loop.stiffness(s)
     m = np.empty(s.shape + (3, 3), dtype=complex)
@@ -269,13 +287,13 @@ def F_krylov(loop: Loop, s: ComplexArray, part: str = "all") -> ComplexArray:
 
 
 def _exponential_rows(
-    loop: Loop, s: ComplexArray, part: str = "all"
+    loop: Loop, s: ComplexArray, part: str = "all", roots: Any = None
 ) -> tuple[tuple[ComplexArray, ...], ComplexArray, ComplexArray, ComplexArray, NDArray[Any]]:
     """The rows of :func:`exponential_system` on the four beam columns, the cart column's
-    control entry P, rho, det_t and the log-modulus (see there)."""
+    control entry P, rho, det_t and the log-modulus (see there). ``roots`` as in
+    :func:`_krylov_matrix`."""
     length, mt, eps = loop.length, loop.tip_mass, loop.eps
-    b4 = loop.beta4(s)
-    b = _first_quadrant_root(b4)
+    b = (_roots(loop, s) if roots is None else roots)[1]
     rho = np.stack([b, -b, 1j * b, -1j * b], axis=-1)
     r0 = np.array([length, 0.0, 0.0, length])
     # the exponentials at r = 0 and r = l, and the powers of rho, each computed once
@@ -303,7 +321,7 @@ def _exponential_rows(
 
 
 def exponential_system(
-    loop: Loop, s: ComplexArray, part: str = "all"
+    loop: Loop, s: ComplexArray, part: str = "all", roots: Any = None
 ) -> tuple[ComplexArray, ComplexArray, ComplexArray, NDArray[Any]]:
     """(M_E, rho, log|det T| parts) of the 5 x 5 system in the exponential basis.
 
@@ -312,7 +330,7 @@ def exponential_system(
     and are normalised at the tip), then X. Rows: U(0) = X, U'(0) = 0, U''(l) = 0, tip
     force, control. Returns M_E, rho, det T (its phase-carrying part) and the real
     log-modulus m with F = det(M_E) det_t e^m."""
-    rows, P, rho, det_t, log_mod = _exponential_rows(loop, s, part)
+    rows, P, rho, det_t, log_mod = _exponential_rows(loop, s, part, roots)
     m = np.zeros(np.shape(s) + (5, 5), dtype=complex)
     for i, r in enumerate(rows):
         m[..., i, :4] = r
@@ -322,13 +340,13 @@ def exponential_system(
 
 
 def F_exponential(
-    loop: Loop, s: ComplexArray, part: str = "all"
+    loop: Loop, s: ComplexArray, part: str = "all", roots: Any = None
 ) -> tuple[ComplexArray, NDArray[Any]]:
     """(g, m) with F = g e^m from the exponential form (stable for large |beta l|):
     det M_E expanded along its cart column (-1, 0, 0, 0, P), = det4(R4 + P R0, R1, R2,
     R3) on the beam columns (linearity in a row), without building M_E."""
     s = np.asarray(s, dtype=complex)
-    (r0, r1, r2, r3, r4), P, _, det_t, log_mod = _exponential_rows(loop, s, part)
+    (r0, r1, r2, r3, r4), P, _, det_t, log_mod = _exponential_rows(loop, s, part, roots)
     return _det4(r4 + P[..., None] * r0, r1, r2, r3) * det_t, log_mod
 
 
@@ -354,15 +372,23 @@ def F_scaled(loop: Loop, s: ComplexArray, part: str = "all") -> tuple[ComplexArr
     """(g, m) with F(s) = g exp(m), m real, so that F never overflows. ``part`` selects
     a gain piece (see :meth:`Loop.row`); m does not depend on it."""
     s = np.asarray(s, dtype=complex)
-    b = _first_quadrant_root(loop.beta4(s))
+    if s.ndim == 0:  # as a 1-vector: numpy's scalar paths round differently
+        g0, m0 = F_scaled(loop, s.reshape(1), part)
+        return g0.reshape(()), m0.reshape(())
+    b4, b = _roots(loop, s)
     big = np.abs(b) * loop.length > EXP_SWITCH
+    if big.all():  # (elementwise: the same values as through the masks below)
+        g, m = F_exponential(loop, s, part, (b4, b))
+        return np.asarray(g, dtype=complex), np.asarray(m, dtype=float)
+    if not big.any():
+        g = _det3(_krylov_matrix(loop, s, part, (b4, b)))
+        return np.asarray(g, dtype=complex), np.array(loop.row_scale(s), dtype=float)
     g = np.empty(s.shape, dtype=complex)
     m = np.zeros(s.shape)
-    if np.any(~big):
-        g[~big] = _det3(_krylov_matrix(loop, s[~big], part))
-        m[~big] = loop.row_scale(s[~big])
-    if np.any(big):
-        g[big], m[big] = F_exponential(loop, s[big], part)
+    small = ~big
+    g[small] = _det3(_krylov_matrix(loop, s[small], part, (b4[small], b[small])))
+    m[small] = loop.row_scale(s[small])
+    g[big], m[big] = F_exponential(loop, s[big], part, (b4[big], b[big]))
     return g, m
 
 
@@ -409,7 +435,7 @@ def sensor_response(loop: Loop, s: ComplexArray) -> ComplexArray:
     out = np.empty(s.shape, dtype=complex)
     big = np.abs(b) * loop.length > EXP_SWITCH
     if np.any(~big):
-        m = _krylov_matrix(loop, s[~big], "k")  # control row: 0 X + 1 S[U]
+        m = _krylov_matrix(loop, s[~big], "k", (b4[~big], b[~big]))  # control row: 0 X + 1 S[U]
         sb = s[~big]
         sig = np.asarray(_signal_krylov(loop, b[~big], b4[~big]))  # (3, n)
         # Solve the two tip rows for (A, B) with X = 1, then S = sig . (1, A, B).
@@ -419,7 +445,7 @@ def sensor_response(loop: Loop, s: ComplexArray) -> ComplexArray:
         out[~big] = sig[0] + sig[1] * ab[:, 0] + sig[2] * ab[:, 1]
         del sb
     if np.any(big):
-        me, _, _, _ = exponential_system(loop, s[big], "k")
+        me, _, _, _ = exponential_system(loop, s[big], "k", (b4[big], b[big]))
         # rows 0-3 with X = 1: M[:4, :4] c = -M[:4, 4]; S = row-4 coefficients . c / G
         c_amp = np.linalg.solve(me[:, :4, :4], -me[:, :4, 4][..., None])[..., 0]
         gk = loop.row(s[big], "k", scaled=True)[1]
