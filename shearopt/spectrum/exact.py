@@ -152,27 +152,41 @@ def _phase_walk(loop: Loop, path: Any, t: NDArray[Any], max_step: float) -> floa
     interval halved (an increment close to 2 pi would alias to a small one and lose a
     turn; halving exposes it), until two grids agree."""
     t = _beta_resolved(loop, path, np.unique(np.clip(t, 0.0, 1.0)))
+
+    def values(tt: NDArray[Any]) -> NDArray[Any]:
+        g_, _m = F_scaled(loop, path(tt))
+        if not np.all(np.isfinite(g_)) or np.any(g_ == 0):
+            raise RuntimeError("argument principle: a zero lies on the contour")
+        return g_
+
+    def insert(
+        t: NDArray[Any], g: NDArray[Any], tn: NDArray[Any]
+    ) -> tuple[NDArray[Any], NDArray[Any]]:
+        # F only at the new points (F is evaluated element by element, so the values
+        # are those of evaluating the whole grid again)
+        tt = np.concatenate([t, tn])
+        order = np.argsort(tt, kind="stable")
+        return tt[order], np.concatenate([g, values(tn)])[order]
+
+    g = values(t)
     total = None
     for _ in range(8):
         for _ in range(60):
-            z = path(t)
-            g, _m = F_scaled(loop, z)
-            if not np.all(np.isfinite(g)) or np.any(g == 0):
-                raise RuntimeError("argument principle: a zero lies on the contour")
             dphi = np.angle(g[1:] / g[:-1])
             bad = np.abs(dphi) > max_step
             if not np.any(bad):
                 break
-            t = np.sort(np.concatenate([t, 0.5 * (t[:-1] + t[1:])[bad]]))
-            if t.size > 4_000_000:
+            tn = 0.5 * (t[:-1] + t[1:])[bad]
+            if t.size + tn.size > 4_000_000:
                 raise RuntimeError("argument principle: a zero lies on or too near the contour")
+            t, g = insert(t, g, tn)
         else:
             raise RuntimeError("argument principle: a zero lies on or too near the contour")
         new = float(np.sum(dphi))
         if total is not None and abs(new - total) < 1e-6:
             return new
         total = new
-        t = np.sort(np.concatenate([t, 0.5 * (t[:-1] + t[1:])]))
+        t, g = insert(t, g, 0.5 * (t[:-1] + t[1:]))
     raise RuntimeError("argument principle: the phase of F does not settle on the contour")
 
 
