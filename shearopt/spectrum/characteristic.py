@@ -200,13 +200,15 @@ def _krylov(b: ComplexArray, b4: ComplexArray, r: float) -> tuple[ComplexArray, 
     forms. K1' = b4 K4, K2' = K1, K3' = K2, K4' = K3."""
     br = b * r
     small = np.abs(br) < 1.5
-    x = np.where(small, 0.0, br)
-    bs = np.where(small, 1.0, b)
-    ch, sh, co, si = np.cosh(x), np.sinh(x), np.cos(x), np.sin(x)
-    k1 = (ch + co) / 2
-    k2 = (sh + si) / (2 * bs)
-    k3 = (ch - co) / (2 * bs**2)
-    k4 = (sh - si) / (2 * bs**3)
+    every = bool(np.all(small))
+    if not every:  # (where every point takes the series, the closed forms are not needed)
+        x = np.where(small, 0.0, br)
+        bs = np.where(small, 1.0, b)
+        ch, sh, co, si = np.cosh(x), np.sinh(x), np.cos(x), np.sin(x)
+        k1 = (ch + co) / 2
+        k2 = (sh + si) / (2 * bs)
+        k3 = (ch - co) / (2 * bs**2)
+        k4 = (sh - si) / (2 * bs**3)
     if np.any(small):
         z = np.where(small, b4 * r**4, 0.0)
         # the four series at once (rows): the same operations, element by element, as
@@ -218,6 +220,13 @@ def _krylov(b: ComplexArray, b4: ComplexArray, r: float) -> tuple[ComplexArray, 
             t = t * z / den[j]
             acc = acc + t
         s1, s2, s3, s4 = acc
+        if every:
+            return (
+                np.asarray(s1, dtype=complex),
+                np.asarray(r * s2, dtype=complex),
+                np.asarray(r**2 * s3 / 2, dtype=complex),
+                np.asarray(r**3 * s4 / 6, dtype=complex),
+            )
         k1 = np.where(small, s1, k1)
         k2 = np.where(small, r * s2, k2)
         k3 = np.where(small, r**2 * s3 / 2, k3)
