@@ -115,3 +115,36 @@ def test_damping_refused(paper, paper_gains):
         exact_spectrum(paper.replace(damping_ratio=0.01), paper_gains)
     with pytest.raises(ValueError, match="omega_max"):
         exact_spectrum(paper, paper_gains, omega_max=-1.0)
+
+
+def test_characteristic_function_is_evaluated_point_by_point():
+    """F at a set of points does not depend on which other points share the call, bit for
+    bit (the argument principle evaluates F only where it refines the contour and
+    reuses the rest): the 0-d, split and joined evaluations agree exactly, on points
+    that take the Krylov form, the exponential form and both, for every sensor, drive
+    and damping model."""
+    from shearopt.spectrum.characteristic import F_scaled, Loop
+
+    rng = np.random.default_rng(5)
+    p0 = ArmParams.paper()
+    for p in (
+        p0,
+        p0.replace(sensor="gauges", motor_lag=0.002),
+        p0.replace(controller="strain", motor="torque", motor_lag=0.01),
+        p0.replace(kelvin_voigt=1e-4, viscous_damping=2.0, input_delay=1e-3, payload_ratio=0.2),
+    ):
+        loop = Loop.of(p, Gains(0.85, 79.2, 0.5))
+        s = np.concatenate(
+            [
+                scale * (rng.normal(size=40) + 1j * rng.normal(size=40))
+                for scale in (3.0, 300.0, 3e4)
+            ]
+        )
+        g, m = F_scaled(loop, s)
+        for part in (s[:7], s[7:60], s[60:]):
+            gp, mp = F_scaled(loop, part)
+            i = np.flatnonzero(np.isin(s, part))
+            np.testing.assert_array_equal(gp, g[i])
+            np.testing.assert_array_equal(mp, m[i])
+        g0, m0 = F_scaled(loop, s[70])
+        assert g0.shape == () and g0 == g[70] and m0 == m[70]
