@@ -46,7 +46,8 @@ def _freq_fun(x: FloatArray, mu: float) -> FloatArray:
     """(1 + cos x cosh x + mu x (cos x sinh x - sin x cosh x)) / cosh x."""
     sech = 1.0 / np.cosh(np.minimum(x, 700.0))
     th = np.tanh(x)
-    return np.cos(x) + sech + mu * x * (np.cos(x) * th - np.sin(x))
+    co = np.cos(x)
+    return co + sech + mu * x * (co * th - np.sin(x))
 
 
 def cantilever_roots(n_modes: int, payload_ratio: float = 0.0) -> FloatArray:

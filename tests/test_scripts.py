@@ -98,45 +98,31 @@ def test_reproduce_quick(tmp_path, monkeypatch, quick_claims_list):
 
 
 @pytest.mark.slow
-def test_report_sections_in_workers_give_the_serial_numbers(tmp_path):
-    """reproduce runs its sections in worker processes by default; a section computed in
-    a worker has exactly the numbers of the same section computed in this process."""
-    from shearopt._pool import process_pool, shutdown_pool
-    from shearopt.report import _run_section
-
-    here = _run_section("spectrum", tmp_path, True)
-    pool = process_pool(1)
-    try:
-        there = pool.submit(_run_section, "spectrum", tmp_path, True).result()
-    finally:
-        shutdown_pool(pool)
-    here.numbers.pop("seconds")
-    there.numbers.pop("seconds")
-    assert there.numbers == here.numbers and there.tables == here.tables
-    with pytest.raises(ValueError, match="workers must be >= 1"):
-        from shearopt.report import reproduce
-
-        reproduce(tmp_path, quick=True, workers=0)
-
-
-@pytest.mark.slow
 def test_reproduce_on_two_processes_gives_the_serial_report(tmp_path, monkeypatch):
     """reproduce(workers=2): this process and a worker share the sections (each free
-    process takes the next, a worker's from its done-callback); the report's numbers are
-    those of the serial run (three cheap sections here)."""
+    process takes the next, a worker's from its done-callback; the costliest goes to the
+    worker); the report's numbers and tables are those of the serial run (three cheap
+    sections here)."""
     import shearopt.report as R
+
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        R.reproduce(tmp_path / "w0", quick=True, workers=0)
 
     monkeypatch.setattr(
         R, "SECTIONS", [s for s in R.SECTIONS if s[0] in ("spectrum", "bounds", "sampled")]
     )
-    nums = {}
+    nums, body = {}, {}
     for w in (1, 2):
         out = R.reproduce(tmp_path / f"w{w}", quick=True, progress=False, workers=w)
         d = json.loads((out / "numbers.json").read_text())
         for v in d.values():
             v.pop("seconds")
         nums[w] = d
+        # the sections as written (text and tables), after the run's own metadata
+        md = (out / "report.md").read_text()
+        body[w] = md[md.index("\n## ") :]
     assert nums[2] == nums[1] and len(nums[1]) == 3
+    assert body[2] == body[1] and body[1].count("\n## ") == 3
 
 
 CHROMIUM = "/usr/bin/chromium"
