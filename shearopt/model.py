@@ -114,6 +114,29 @@ def _coefficients(params: ArmParams, modes: ModeSet) -> _Coefficients:
     return _Coefficients(tip, strain, shear, sensor, omega, gamma)
 
 
+#: What a ModalModel builds from (params, n_modes, residual): the modes, the
+#: coefficients, the names and the CasADi functions, kept for the last _BUILT_MAX
+#: models built in this process and shared by equal models (the functions are
+#: immutable, the arrays read-only). Building costs 10-40 ms (CasADi's Jacobians); the
+#: test suite alone builds 830 models, 500 of them again.
+_BUILT_ATTRIBUTES = (
+    "modes",
+    "coef",
+    "state_names",
+    "input_names",
+    "output_names",
+    "ode",
+    "out",
+    "jacobians",
+    "_z",
+    "_u",
+    "_g",
+    "_zdot",
+)
+_BUILT: dict[tuple[ArmParams, int, bool], dict[str, Any]] = {}
+_BUILT_MAX = 256
+
+
 class ModalModel:
     """The closed loop of the paper as a CasADi model of N cantilever modes.
 
@@ -155,9 +178,22 @@ class ModalModel:
         self.params = params
         self.n_modes = int(n_modes)
         self.residual = bool(residual)
-        self.modes = cantilever_modes(params, self.n_modes, residual=self.residual)
-        self.coef = _coefficients(params, self.modes)
-        self._build()
+        key = (params, self.n_modes, self.residual)
+        built = _BUILT.get(key)
+        if built is None:
+            self.modes = cantilever_modes(params, self.n_modes, residual=self.residual)
+            self.coef = _coefficients(params, self.modes)
+            self._build()
+            built = {name: getattr(self, name) for name in _BUILT_ATTRIBUTES}
+            for part in (self.modes, self.coef):  # shared from now on: read-only
+                for v in vars(part).values():
+                    if isinstance(v, np.ndarray):
+                        v.setflags(write=False)
+            if len(_BUILT) >= _BUILT_MAX:
+                _BUILT.pop(next(iter(_BUILT)))
+            _BUILT[key] = built
+        else:
+            self.__dict__.update(built)
 
     # -- construction ---------------------------------------------------------
     @property

@@ -157,3 +157,32 @@ def test_bad_model_input(paper):
         m.linearize([1.0, np.nan, 0.0])
     with pytest.raises(ValueError, match="x0"):
         m.linearize(Gains(1.0), x0=np.zeros(3))
+
+
+def test_equal_models_share_one_build(monkeypatch):
+    """ModalModel(params, n, residual) is built once per process (shearopt.model._BUILT):
+    an equal model reuses the CasADi functions and read-only mode arrays, and linearizes
+    to exactly the matrices of a fresh build; other parameters get their own build; the
+    store stays bounded."""
+    import shearopt.model as M
+
+    p = ArmParams.paper().replace(motor_lag=0.0031)  # not built by another test
+    g = Gains(0.85, 79.2, 0.5)
+    M._BUILT.pop((p, 10, True), None)
+    a = M.ModalModel(p, 10)
+    b = M.ModalModel(p, 10)
+    assert b.jacobians is a.jacobians and b.modes is a.modes
+    with pytest.raises(ValueError, match="read-only"):
+        b.modes.omega[0] = 1.0
+    M._BUILT.pop((p, 10, True))
+    fresh = M.ModalModel(p, 10)
+    assert fresh.jacobians is not a.jacobians
+    la, lf = b.linearize(g), fresh.linearize(g)
+    for x, y in ((la.A, lf.A), (la.B, lf.B), (la.C, lf.C), (la.D, lf.D)):
+        np.testing.assert_array_equal(x, y)
+    assert M.ModalModel(p, 10, residual=False).jacobians is not a.jacobians
+    assert M.ModalModel(p.replace(motor_lag=0.0032), 10).jacobians is not a.jacobians
+    monkeypatch.setattr(M, "_BUILT_MAX", len(M._BUILT) + 3)
+    for i in range(6):
+        M.ModalModel(p.replace(motor_lag=0.001 + 1e-6 * i), 2)
+    assert len(M._BUILT) <= M._BUILT_MAX
