@@ -204,14 +204,18 @@ class FEMModel:
         ne, h, length = self.n_elements, self._h, self.params.length
         xg, wg = np.polynomial.legendre.leggauss(6)
         full = np.zeros(2 * (ne + 1))
-        for e in range(ne):
-            a, b = max(e * h, eps), (e + 1) * h
-            if b <= a:
-                continue
-            r = a + 0.5 * (b - a) * (xg + 1)
-            xi = (r - e * h) / h
-            n = _hermite(xi, h)
-            full[2 * e : 2 * e + 4] += (n * ((r - eps) * wg * 0.5 * (b - a))).sum(axis=1)
+        # every element's piece at once (rows), the same arithmetic as one element at a
+        # time; then added node by node in element order
+        e = np.arange(ne)
+        a, b = np.maximum(e * h, eps), (e + 1) * h
+        keep = b > a
+        e, a, b = e[keep], a[keep, None], b[keep, None]
+        r = a + 0.5 * (b - a) * (xg + 1)
+        xi = (r - e[:, None] * h) / h
+        n = _hermite(xi, h)  # (4, elements, 6)
+        part = (n * ((r - eps) * wg * 0.5 * (b - a))[None]).sum(axis=2)  # (4, elements)
+        for j, ej in enumerate(e.tolist()):
+            full[2 * ej : 2 * ej + 4] += part[:, j]
         m_tip = self.params.payload_ratio * length
         full[-2] += m_tip * (length - eps)
         big = 0.5 * (length - eps) ** 2 + m_tip * (length - eps)
