@@ -193,14 +193,23 @@ def measure(study_dir: Path, tests: bool, python: str = sys.executable) -> list[
     ]
     if tests:
 
-        def pytest(*args: str) -> float:
+        def pytest(*args: str, env: dict[str, str] | None = None) -> float:
             cmd = [sys.executable, "-m", "pytest", "-q", *args]
-            return _timed(lambda: subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True))[1]
+            return _timed(
+                lambda: subprocess.run(
+                    cmd, cwd=ROOT, check=True, capture_output=True, env=env or None
+                )
+            )[1]
 
-        t_tests, t_fast = pytest("-n", "2"), pytest("-m", "not slow")
+        # the whole suite as CI runs it on a fresh checkout: numba's on-disk cache empty,
+        # so the structured kernel's one-time compile (8 s) is included
+        with tempfile.TemporaryDirectory() as cache:
+            t_tests = pytest("-n", "2", env={**os.environ, "NUMBA_CACHE_DIR": cache})
+        t_fast = pytest("-m", "not slow")
         lines.append(
-            f"- The README's test command (the whole suite, 2 workers): {t_tests:.0f} s; the "
-            f'inner loop `python -m pytest -q -m "not slow"` (serial): {t_fast:.0f} s.'
+            f"- The README's test command (the whole suite, 2 workers, numba compiling its "
+            f"kernel afresh as on a new checkout): {t_tests:.0f} s; the inner loop "
+            f'`python -m pytest -q -m "not slow"` (serial): {t_fast:.0f} s.'
         )
     return lines
 
