@@ -115,10 +115,12 @@ def _coefficients(params: ArmParams, modes: ModeSet) -> _Coefficients:
 
 
 #: What a ModalModel builds from (params, n_modes, residual): the modes, the
-#: coefficients, the names and the CasADi functions, kept for the last _BUILT_MAX
-#: models built in this process and shared by equal models (the functions are
-#: immutable, the arrays read-only). Building costs 10-40 ms (CasADi's Jacobians); the
-#: test suite alone builds 830 models, 500 of them again.
+#: coefficients, the names and the CasADi functions, kept for the _BUILT_MAX models
+#: used last in this process with at most _BUILT_MODES modes, and shared by equal
+#: models (the functions are immutable, the arrays read-only). Building costs 10-40 ms
+#: (CasADi's Jacobians; the test suite alone builds 830 models, 500 of them again); a
+#: kept model holds about 1.1 MB at N = 16 and 1.3 MB at N = 64 (4 MB at 128, 14 MB at
+#: 256: larger models are not kept).
 _BUILT_ATTRIBUTES = (
     "modes",
     "coef",
@@ -134,7 +136,8 @@ _BUILT_ATTRIBUTES = (
     "_zdot",
 )
 _BUILT: dict[tuple[ArmParams, int, bool], dict[str, Any]] = {}
-_BUILT_MAX = 256
+_BUILT_MAX = 128
+_BUILT_MODES = 64
 
 
 class ModalModel:
@@ -179,21 +182,23 @@ class ModalModel:
         self.n_modes = int(n_modes)
         self.residual = bool(residual)
         key = (params, self.n_modes, self.residual)
-        built = _BUILT.get(key)
+        built = _BUILT.pop(key, None)
         if built is None:
             self.modes = cantilever_modes(params, self.n_modes, residual=self.residual)
             self.coef = _coefficients(params, self.modes)
             self._build()
+            if self.n_modes > _BUILT_MODES:
+                return
             built = {name: getattr(self, name) for name in _BUILT_ATTRIBUTES}
             for part in (self.modes, self.coef):  # shared from now on: read-only
                 for v in vars(part).values():
                     if isinstance(v, np.ndarray):
                         v.setflags(write=False)
-            if len(_BUILT) >= _BUILT_MAX:
-                _BUILT.pop(next(iter(_BUILT)))
-            _BUILT[key] = built
+            while len(_BUILT) >= _BUILT_MAX:
+                _BUILT.pop(next(iter(_BUILT)))  # the least recently used
         else:
             self.__dict__.update(built)
+        _BUILT[key] = built  # (re)inserted last: most recently used
 
     # -- construction ---------------------------------------------------------
     @property

@@ -12,8 +12,9 @@ def pytest_configure(config):
 
     And xdist's default scheduling ('load') becomes 'loadgroup': the same, except that
     the tests marked ``xdist_group(name)`` run on one worker, so that a cost they share
-    in one process is paid once rather than once per worker (the quick claims below;
-    numba's one-time compile of the structured kernel, 8 s on a fresh checkout)."""
+    in one process is paid once rather than once per worker (the quick claims and
+    designs below; numba's one-time compile of the structured kernel, 8 s on a fresh
+    checkout)."""
     if os.environ.get("PYTEST_XDIST_WORKER"):
         from threadpoolctl import threadpool_limits
 
@@ -33,10 +34,24 @@ def quick_claims_list():
     asserts every verdict and number from it; the tests of what is built around the
     claims (the validation section of the report, the claims study and CLI in
     test_scripts.py) reuse it instead of computing the same ten claims again. Those tests
-    carry ``xdist_group("quick_claims")``; each gets its own deep copy."""
+    carry ``xdist_group("quick_report")``; each gets its own deep copy."""
     from shearopt import validate
 
     return validate.claims(quick=True)
+
+
+@pytest.fixture(scope="session")
+def quick_designs():
+    """The quick gains, zv and shaped designs of the default arm, the shapers on the gains
+    design's gains: ``design_motion(..., quick=True)`` as `shearopt reproduce --quick`
+    makes them. test_motion.py checks them; test_scripts.py's report test reuses them
+    (group ``quick_report``, as for the claims)."""
+    from shearopt.design.motion import design_motion
+
+    out = {"gains": design_motion(method="gains", quick=True)}
+    for m in ("zv", "shaped"):
+        out[m] = design_motion(method=m, quick=True, gains=out["gains"].gains)
+    return out
 
 
 @pytest.fixture

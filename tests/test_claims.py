@@ -5,7 +5,7 @@ import copy
 import pytest
 
 # one worker computes the quick claims for this module and tests/test_scripts.py
-pytestmark = pytest.mark.xdist_group("quick_claims")
+pytestmark = pytest.mark.xdist_group("quick_report")
 
 
 @pytest.fixture(scope="module")

@@ -182,7 +182,15 @@ def test_equal_models_share_one_build(monkeypatch):
         np.testing.assert_array_equal(x, y)
     assert M.ModalModel(p, 10, residual=False).jacobians is not a.jacobians
     assert M.ModalModel(p.replace(motor_lag=0.0032), 10).jacobians is not a.jacobians
-    monkeypatch.setattr(M, "_BUILT_MAX", len(M._BUILT) + 3)
+    monkeypatch.setattr(M, "_BUILT_MAX", 3)
     for i in range(6):
         M.ModalModel(p.replace(motor_lag=0.001 + 1e-6 * i), 2)
-    assert len(M._BUILT) <= M._BUILT_MAX
+    assert len(M._BUILT) == 3
+    # least recently used out: using the oldest kept model keeps it
+    keys = list(M._BUILT)
+    M.ModalModel(keys[0][0], 2)
+    M.ModalModel(p.replace(motor_lag=0.002), 2)
+    assert keys[0] in M._BUILT and keys[1] not in M._BUILT
+    # a model above _BUILT_MODES is built every time, not kept
+    big = M.ModalModel(p, M._BUILT_MODES + 1)
+    assert (p, M._BUILT_MODES + 1, True) not in M._BUILT and big.modes.omega.flags.writeable

@@ -11,6 +11,7 @@ a brute-force double loop.
 
 from __future__ import annotations
 
+import copy
 import json
 
 import numpy as np
@@ -28,14 +29,16 @@ from shearopt.sampled import sampled_loop
 T = 0.008
 
 
+# one worker computes the quick designs for this module and tests/test_scripts.py
+pytestmark = pytest.mark.xdist_group("quick_report")
+
+
 @pytest.fixture(scope="module")
-def designs():
+def designs(quick_designs):
     # the shaper and the shaped reference on the gains design's gains (what they would
-    # design for themselves with gains=None, computed once; as `shearopt reproduce` does)
-    out = {"gains": design_motion(method="gains", quick=True)}
-    for m in ("zv", "shaped"):
-        out[m] = design_motion(method=m, quick=True, gains=out["gains"].gains)
-    return out
+    # design for themselves with gains=None, computed once; as `shearopt reproduce` does):
+    # tests/conftest.py::quick_designs
+    return copy.deepcopy(quick_designs)
 
 
 def test_methods_listed():

@@ -70,19 +70,34 @@ def test_paper_figure_scripts(tmp_path, n, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("quick_claims")
-def test_reproduce_quick(tmp_path, monkeypatch, quick_claims_list):
+@pytest.mark.xdist_group("quick_report")
+def test_reproduce_quick(tmp_path, monkeypatch, quick_claims_list, quick_designs):
+    import shearopt.design.motion as motion
     import shearopt.validate as validate
     from shearopt.cli import main
+    from shearopt.design.spec import DEFAULT_PARAMS
 
-    # the ten quick claims are those test_claims.py checks (computed once per process);
-    # the rest of the report is computed here
+    # the ten quick claims and the three quick designs are those test_claims.py and
+    # test_motion.py check (computed once per process); the rest of the report is
+    # computed here
     real = validate.claims
     monkeypatch.setattr(
         validate,
         "claims",
         lambda quick=False: copy.deepcopy(quick_claims_list) if quick else real(quick),
     )
+    real_design = motion.design_motion
+    reused = []
+
+    def design(params=None, method="gains", quick=False, gains=None, **kw):
+        base = quick_designs["gains"].gains
+        same = params in (None, DEFAULT_PARAMS) and quick and not kw
+        if same and method in quick_designs and gains == (None if method == "gains" else base):
+            reused.append(method)
+            return copy.deepcopy(quick_designs[method])
+        return real_design(params, method=method, quick=quick, gains=gains, **kw)
+
+    monkeypatch.setattr(motion, "design_motion", design)
     # in this process (--workers 1: the test runner's workers already share the cores;
     # the worker-pool path is checked by test_report_sections_in_workers_give_...)
     argv = ["reproduce", "--quick", "--out", str(tmp_path), "--no-progress", "--workers", "1"]
@@ -94,6 +109,7 @@ def test_reproduce_quick(tmp_path, monkeypatch, quick_claims_list):
     nums = json.loads((tmp_path / "numbers.json").read_text())
     spec = [v for k, v in nums.items() if k.startswith("Closed-loop spectrum")][0]
     assert spec["order_k0.85"]["residual"] > 7
+    assert sorted(reused) == ["gains", "shaped", "zv"]
     _check_in_browser(tmp_path / "index.html", html.count("<img"))
 
 
@@ -175,7 +191,7 @@ def test_explore_notebook_executes(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("quick_claims")
+@pytest.mark.xdist_group("quick_report")
 def test_claims_study_and_cli(tmp_path, capsys, monkeypatch, quick_claims_list):
     """The study and the CLI around the claims: both print/write all ten (those of
     test_claims.py, computed once per process; each claim's numbers are checked there)."""
@@ -206,10 +222,31 @@ def test_claims_study_and_cli(tmp_path, capsys, monkeypatch, quick_claims_list):
 
 
 @pytest.mark.slow
-def test_optimize_cli_and_study(tmp_path, capsys):
+@pytest.mark.xdist_group("quick_report")
+def test_optimize_cli_and_study(tmp_path, capsys, monkeypatch, quick_designs):
+    import shearopt.design.motion as motion
     from shearopt.cli import main
+    from shearopt.design.spec import DEFAULT_PARAMS, DesignSpec
 
+    # `optimize --quick` on the defaults is the quick gains design test_motion.py checks
+    # (computed once per process); the 4-mode design below is computed here
+    real_design = motion.design_motion
+    reused = []
+    defaults = dict(
+        method="gains", scenarios=None, sample_time=0.008, target=0.1, n_modes=12, quick=True
+    )
+
+    def design(params=None, **kw):
+        kw.pop("progress", None)
+        rho = kw.pop("rho_max", None)
+        if params == DEFAULT_PARAMS and rho in (None, DesignSpec().rho_max) and kw == defaults:
+            reused.append(1)
+            return copy.deepcopy(quick_designs["gains"])
+        return real_design(params, rho_max=rho, **kw)
+
+    monkeypatch.setattr(motion, "design_motion", design)
     assert main(["optimize", "--quick", "--out", str(tmp_path / "d")]) == 0
+    assert reused == [1]
     d = json.loads((tmp_path / "d" / "design.json").read_text())
     assert d["certificate"]["certified"] and not d["certificate"]["reasons"]
     assert all(c["certified"] for c in d["certificate"]["lmi"])
