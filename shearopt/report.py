@@ -142,9 +142,10 @@ def section_bounds(out: Path, quick: bool) -> Section:
     n = 400 if quick else 4000
     k = 10 ** rng.uniform(-3, 1.7, n)
     if quick:
-        # k from 64 log-spaced values: the tail law of the high modes is then evaluated
-        # 64 times instead of at some 350 bin edges (0.33 s instead of 1.2 s)
-        k = np.logspace(-3, 1.7, 64)[rng.integers(0, 64, n)]
+        # k rounded to the nearest of 64 log-spaced values: the tail law of the high
+        # modes is then evaluated 64 times instead of at some 350 bin edges (0.33 s
+        # instead of 1.2 s)
+        k = np.logspace(-3, 1.7, 64)[np.rint((np.log10(k) + 3) / 4.7 * 63).astype(int)]
     k1 = 10 ** rng.uniform(-4, 4, n)
     k2 = 10 ** rng.uniform(-3, 5, n)
     g = np.stack([k, k1, k2], 1)

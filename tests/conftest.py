@@ -19,7 +19,12 @@ def pytest_configure(config):
         from threadpoolctl import threadpool_limits
 
         threadpool_limits(limits=1)
-    explicit = any(a == "--dist" or a.startswith("--dist=") for a in config.invocation_params.args)
+    given = [
+        *config.invocation_params.args,
+        *os.environ.get("PYTEST_ADDOPTS", "").split(),
+        *config.getini("addopts"),
+    ]
+    explicit = any(a == "--dist" or a.startswith(("--dist=", "-d")) for a in given)
     if explicit:
         return
     if hasattr(config, "workerinput"):

@@ -148,3 +148,5 @@ def test_characteristic_function_is_evaluated_point_by_point():
             np.testing.assert_array_equal(mp, m[i])
         g0, m0 = F_scaled(loop, s[70])
         assert g0.shape == () and g0 == g[70] and m0 == m[70]
+        empty = np.array([], dtype=complex)
+        assert F_scaled(loop, empty)[0].shape == (0,) and _F_krylov(loop, empty).shape == (0,)

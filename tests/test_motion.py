@@ -210,3 +210,20 @@ def test_plot_renders(designs, tmp_path):
     path = tmp_path / "zv.png"
     designs["zv"].plot(path)
     assert path.stat().st_size > 10_000
+
+
+def test_design_package_imports_its_stages_on_first_use():
+    """``import shearopt.design`` is light (the command line reads its defaults from
+    it): the optimizer and scipy.optimize come in on first use of a name, and the
+    stages are reachable as attributes, as before the lazy imports (fresh process)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, shearopt.design as d; "
+        "assert 'scipy.optimize' not in sys.modules and 'shearopt.design.gains' not in sys.modules; "
+        "assert d.gains.optimize_gains is d.optimize_gains and d.spec.DesignSpec is d.DesignSpec; "
+        "from shearopt.design import *; "
+        "assert sorted(d.__all__) == sorted(n for n in d.__all__ if n in dir(d))"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -12,6 +12,18 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _arguments(fn, args, kwargs) -> dict:
+    """fn's arguments for a call, by name, defaults filled in (``progress`` dropped: it
+    only draws a bar)."""
+    import inspect
+
+    bound = inspect.signature(fn).bind(*args, **kwargs)
+    bound.apply_defaults()
+    out = dict(bound.arguments)
+    out.pop("progress", None)
+    return out
+
+
 def _load(path: Path):
     spec = importlib.util.spec_from_file_location(path.stem, path)
     mod = importlib.util.module_from_spec(spec)
@@ -88,18 +100,24 @@ def test_reproduce_quick(tmp_path, monkeypatch, quick_claims_list, quick_designs
     )
     real_design = motion.design_motion
     reused = []
+    base = quick_designs["gains"].gains
 
-    def design(params=None, method="gains", quick=False, gains=None, **kw):
-        base = quick_designs["gains"].gains
-        same = params in (None, DEFAULT_PARAMS) and quick and not kw
-        if same and method in quick_designs and gains == (None if method == "gains" else base):
-            reused.append(method)
-            return copy.deepcopy(quick_designs[method])
-        return real_design(params, method=method, quick=quick, gains=gains, **kw)
+    def design(*args, **kwargs):
+        # the call's arguments, defaults filled in (params None is the default arm),
+        # against those of the stored designs
+        call = _arguments(real_design, args, kwargs)
+        if call["params"] is None:
+            call["params"] = DEFAULT_PARAMS
+        for m, d in quick_designs.items():
+            want = {"method": m, "quick": True, "gains": None if m == "gains" else base}
+            if call == _arguments(real_design, (DEFAULT_PARAMS,), want):
+                reused.append(m)
+                return copy.deepcopy(d)
+        return real_design(*args, **kwargs)
 
     monkeypatch.setattr(motion, "design_motion", design)
     # in this process (--workers 1: the test runner's workers already share the cores;
-    # the worker-pool path is checked by test_report_sections_in_workers_give_...)
+    # the worker-pool path is checked by test_reproduce_on_two_processes_gives_...)
     argv = ["reproduce", "--quick", "--out", str(tmp_path), "--no-progress", "--workers", "1"]
     assert main(argv) == 0
     md = (tmp_path / "report.md").read_text()
@@ -116,9 +134,9 @@ def test_reproduce_quick(tmp_path, monkeypatch, quick_claims_list, quick_designs
 @pytest.mark.slow
 def test_reproduce_on_two_processes_gives_the_serial_report(tmp_path, monkeypatch):
     """reproduce(workers=2): this process and a worker share the sections (each free
-    process takes the next, a worker's from its done-callback; the costliest goes to the
-    worker); the report's numbers and tables are those of the serial run (three cheap
-    sections here)."""
+    process takes the next, a worker's from its done-callback; the first in cost order
+    goes to the worker); the report's numbers and written sections are those of the serial
+    run (three cheap sections here)."""
     import shearopt.report as R
 
     with pytest.raises(ValueError, match="workers must be >= 1"):
@@ -127,6 +145,8 @@ def test_reproduce_on_two_processes_gives_the_serial_report(tmp_path, monkeypatc
     monkeypatch.setattr(
         R, "SECTIONS", [s for s in R.SECTIONS if s[0] in ("spectrum", "bounds", "sampled")]
     )
+    # the worker takes the first (the spectrum section: exact spectra and a modal model)
+    monkeypatch.setattr(R, "_COST_ORDER_QUICK", ("spectrum", "bounds", "sampled"))
     nums, body = {}, {}
     for w in (1, 2):
         out = R.reproduce(tmp_path / f"w{w}", quick=True, progress=False, workers=w)
@@ -232,17 +252,21 @@ def test_optimize_cli_and_study(tmp_path, capsys, monkeypatch, quick_designs):
     # (computed once per process); the 4-mode design below is computed here
     real_design = motion.design_motion
     reused = []
-    defaults = dict(
-        method="gains", scenarios=None, sample_time=0.008, target=0.1, n_modes=12, quick=True
-    )
+    # the arguments of the stored quick gains design (progress only draws a bar; the
+    # CLI passes rho_max = the spec's default and the default arm explicitly)
+    want = _arguments(real_design, (), {"quick": True})
+    want.update(params=DEFAULT_PARAMS, rho_max=DesignSpec().rho_max)
 
-    def design(params=None, **kw):
-        kw.pop("progress", None)
-        rho = kw.pop("rho_max", None)
-        if params == DEFAULT_PARAMS and rho in (None, DesignSpec().rho_max) and kw == defaults:
+    def design(*args, **kwargs):
+        call = _arguments(real_design, args, kwargs)
+        if call["params"] is None:
+            call["params"] = DEFAULT_PARAMS
+        if call["rho_max"] is None:
+            call["rho_max"] = DesignSpec().rho_max
+        if call == want:
             reused.append(1)
             return copy.deepcopy(quick_designs["gains"])
-        return real_design(params, rho_max=rho, **kw)
+        return real_design(*args, **kwargs)
 
     monkeypatch.setattr(motion, "design_motion", design)
     assert main(["optimize", "--quick", "--out", str(tmp_path / "d")]) == 0

@@ -38,9 +38,28 @@ __all__ = [
 ]
 
 
+_SUBMODULES = (
+    "batched",
+    "certificate",
+    "filter",
+    "gains",
+    "metrics",
+    "motion",
+    "result",
+    "robust",
+    "scenarios",
+    "shapers",
+    "shaping",
+    "spec",
+    "tradeoff",
+)
+
+
 def __getattr__(name: str) -> object:
     if name in _LAZY:
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    if name in _SUBMODULES:  # ``shearopt.design.gains`` without importing it first
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'shearopt.design' has no attribute {name!r}")
 
 

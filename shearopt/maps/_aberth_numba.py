@@ -368,7 +368,8 @@ def _kernel(
                     ok = False
             if ok:
                 # |x_i - x_j| <= sep max(|x_i|, |x_j|, sep_floor), squared (no square
-                # roots: this O(n^2) check cost a sixth of the kernel at n = 69)
+                # roots: this O(n^2) check cost a sixth of the kernel at n = 69) where
+                # the squares are normal numbers (|x| in about [1e-130, 1e140])
                 sep2 = sep * sep
                 f2 = sep_floor * sep_floor
                 for i in range(n):
@@ -379,9 +380,14 @@ def _kernel(
                     xi = x[i]
                     ai = max(mag2[i], f2)
                     for j in range(i + 1, n):
-                        dr = xi.real - x[j].real
-                        di = xi.imag - x[j].imag
-                        if dr * dr + di * di <= sep2 * max(ai, mag2[j]):
+                        big = max(ai, mag2[j])
+                        if 1e-260 < big < 1e280:
+                            dr = xi.real - x[j].real
+                            di = xi.imag - x[j].imag
+                            close = dr * dr + di * di <= sep2 * big
+                        else:  # the squares would underflow or overflow: as before
+                            close = abs(xi - x[j]) <= sep * max(abs(xi), abs(x[j]), sep_floor)
+                        if close:
                             ok = False
                             break
         for i in range(n):

@@ -200,7 +200,7 @@ def _krylov(b: ComplexArray, b4: ComplexArray, r: float) -> tuple[ComplexArray, 
     forms. K1' = b4 K4, K2' = K1, K3' = K2, K4' = K3."""
     br = b * r
     small = np.abs(br) < 1.5
-    every = bool(np.all(small))
+    every = small.size > 0 and bool(np.all(small))
     if not every:  # (where every point takes the series, the closed forms are not needed)
         x = np.where(small, 0.0, br)
         bs = np.where(small, 1.0, b)

@@ -170,23 +170,22 @@ def _phase_walk(loop: Loop, path: Any, t: NDArray[Any], max_step: float) -> floa
 
     g = values(t)
     total = None
-    for _ in range(8):
-        for _ in range(60):
+    for outer in range(8):
+        for inner in range(60):
             dphi = np.angle(g[1:] / g[:-1])
             bad = np.abs(dphi) > max_step
             if not np.any(bad):
                 break
             tn = 0.5 * (t[:-1] + t[1:])[bad]
-            if t.size + tn.size > 4_000_000:
+            if inner == 59 or t.size + tn.size > 4_000_000:
                 raise RuntimeError("argument principle: a zero lies on or too near the contour")
             t, g = insert(t, g, tn)
-        else:
-            raise RuntimeError("argument principle: a zero lies on or too near the contour")
         new = float(np.sum(dphi))
         if total is not None and abs(new - total) < 1e-6:
             return new
         total = new
-        t, g = insert(t, g, 0.5 * (t[:-1] + t[1:]))
+        if outer < 7:
+            t, g = insert(t, g, 0.5 * (t[:-1] + t[1:]))
     raise RuntimeError("argument principle: the phase of F does not settle on the contour")
 
 
