@@ -171,7 +171,7 @@ def section_bounds(out: Path, quick: bool) -> Section:
     )
     s.text.append(
         f"{n} random gains, log-uniform: k in [1e-3, 50]"
-        + (" (64 log-spaced values)" if quick else "")
+        + (" (rounded to 64 log-spaced values)" if quick else "")
         + ", k1 in [1e-4, 1e4], k2 in [1e-3, 1e5]; "
         "continuous loop, N = 16. The exact boundary for k, k2 > 0 is k1 = c l k2 k / alpha "
         "(a quarter of (18)'s lower bound) until sqrt(c k2) nears the first mode; (18)'s upper "

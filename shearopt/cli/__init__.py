@@ -57,10 +57,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 def console() -> None:
     """The ``shearopt`` program (console script and ``python -m shearopt``): :func:`main`,
     then exit without the interpreter's final garbage collection over everything the
-    command imported (numpy, scipy, casadi, cvxpy, matplotlib, xarray: 0.3 s of
-    ``shearopt --version``'s 0.8 s, measured). The objects still alive are left to the
-    operating system (``gc.freeze``); atexit handlers and buffered files run and close as
-    usual."""
+    command imported (numpy, scipy, casadi, matplotlib, xarray: 0.3 s at the end of
+    ``shearopt reproduce``, measured). The objects still alive are left to the operating
+    system (``gc.freeze``); atexit handlers and buffered files run and close as usual."""
     code = main()
     sys.stdout.flush()
     gc.freeze()
