@@ -49,6 +49,10 @@ GRID = np.stack(
     np.meshgrid(np.linspace(0.05, 3.0, 5), [10.0, 79.2, 300.0], [0.5, 2.0], indexing="ij"), -1
 ).reshape(-1, 3)
 RTOL = 1e-10
+#: largest share of points allowed to take the dense fallback on the test grid: a
+#: property of the method (the structured path serves the map), not a path assertion;
+#: on an AVX-512 CPU (OpenBLAS SkylakeX) 1 of 12 sampled-delay points falls back
+MAX_FALLBACK = 0.25
 
 
 def oracle(cfg, gains):
@@ -84,9 +88,13 @@ def test_roots_match_polished_dense_eigenvalues(case):
     cfg = MapConfig(p, 8, True, T, delay)
     got = structured_roots(cfg, GRID)
     assert got.backend == ("numba" if numba_available() else "numpy")
-    assert not got.fallback.any()  # every point of this map passed its own check
     assert got.ok.all() and got.roots.shape == (GRID.shape[0], prepare(cfg).fn.n_roots)
+    # the answer, whichever path each point took: a point whose Aberth roots fail their
+    # own check gets the dense values, and which points do depends on rounding (BLAS
+    # kernel, CPU): tests/test_aberth.py asserts no path, only the tolerance and that
+    # the structured path carries most of the map (else it would be no faster)
     assert worst_error(cfg, got.roots, oracle(cfg, GRID)) <= RTOL
+    assert got.fallback.mean() <= MAX_FALLBACK
 
 
 @pytest.mark.parametrize("case", ["lag", "sampled-delay"])
@@ -94,7 +102,8 @@ def test_numpy_backend_matches(case):
     p, T, delay = CASES[case]
     cfg = MapConfig(p, 6, True, T, delay)
     got = structured_roots(cfg, GRID[:12], backend="numpy")
-    assert got.backend == "numpy" and not got.fallback.any()
+    assert got.backend == "numpy" and got.ok.all()
+    assert got.fallback.mean() <= MAX_FALLBACK
     assert worst_error(cfg, got.roots, oracle(cfg, GRID[:12])) <= RTOL
 
 
@@ -117,8 +126,12 @@ def test_fallback_at_a_double_root():
     for T in (None, 0.008):
         cfg = MapConfig(PAPER.replace(damping_ratio=0.01), 8, True, T, False)
         got = structured_roots(cfg, g, prev=[-1, 0, 0])
-        assert got.fallback.tolist() == [False, True, False]
+        # the double root cannot pass the separation check: dense there, by design
+        assert got.fallback[1]
         np.testing.assert_array_equal(got.roots[1], _eigvals(cfg, g[1:2])[0][0])
+        # the neighbours: right to the tolerance, whichever path rounding sent them
+        keep = [0, 2]
+        assert worst_error(cfg, got.roots[keep], oracle(cfg, g[keep])) <= RTOL
 
 
 def test_overflow_point_is_nan_not_fatal():
