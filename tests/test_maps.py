@@ -227,3 +227,83 @@ def test_selective_resolution_check_equals_checking_every_root(case):
         else:
             same = a == b
         assert same.all(), (name, int((~same).sum()))
+
+
+@pytest.mark.parametrize("kernel", ["dense", "structured"])
+@pytest.mark.parametrize("sample_time", [None, 0.008])
+def test_arm_modes_decoupled_at_zero_shear_gain(kernel, sample_time):
+    """k = 0: the shear is not fed back, so the arm's modes are not seen by the loop and
+    stay the open-loop cantilever modes. With modal damping zeta every one has damping
+    ratio zeta exactly (continuous; sampled: ln z / T of the modes below the Nyquist
+    frequency pi / T, the first mode among them), so zeta_min = zeta and the least damped
+    is a damped cantilever frequency omega_n sqrt(1 - zeta^2), omega_n = b_n^2 sqrt(alpha)
+    / l^2, b_n the clamped-free roots of 1 + cos b cosh b = 0 (sampled: the first, the
+    only one below Nyquist; continuous: all tie, so any of them). 0.2.0 reported NaN or
+    the PI roots' 0.997 there, marked 'ok' (issue 21)."""
+    from scipy.optimize import brentq
+
+    zeta = 0.01
+    p = ArmParams.paper().replace(damping_ratio=zeta)
+    ds = stability_map(
+        p, k=[0.0], k1=[20.0, 50.0, 79.2], k2=[0.5], sample_time=sample_time,
+        kernel=kernel, progress=False,
+    )  # fmt: skip
+    b = [brentq(lambda x: 1 + np.cos(x) * np.cosh(x), (n - 0.5) * np.pi - 1, (n - 0.5) * np.pi + 1)
+         for n in range(1, 17)]  # fmt: skip
+    damped = np.array(b) ** 2 * np.sqrt(p.alpha) / p.length**2 * np.sqrt(1 - zeta**2)
+    np.testing.assert_allclose(ds["zeta_min"].values, zeta, rtol=1e-9)
+    wl = ds["omega_least"].values.ravel()
+    if sample_time is not None:
+        np.testing.assert_allclose(wl, damped[0], rtol=1e-9)
+    else:
+        assert np.all(np.min(np.abs(wl[:, None] / damped[None, :] - 1), axis=1) < 1e-9)
+    assert ds["stable"].values.all() and (ds["reason"].values == 0).all()
+
+
+def test_zeta_min_continuous_in_k_near_zero():
+    """A tiny shear gain couples the arm weakly: the least damping ratio moves
+    continuously away from the open-loop zeta (no jump at k = 0), and agrees with the
+    dense eigenvalues of the 32-mode sampled closed loop (an independent computation)."""
+    p = ArmParams.paper().replace(damping_ratio=0.01)
+    T = 0.008
+    ks = [0.0, 1e-6, 1e-3]
+    ds = stability_map(p, k=ks, k1=[79.2], k2=[0.5], sample_time=T, progress=False)
+    lp = sampled_loop(p, T, 32)
+    for k in ks:
+        lam = np.log(np.linalg.eigvals(lp.closed_loop(Gains(k, 79.2, 0.5))).astype(complex)) / T
+        osc = lam[(lam.imag > 1e-6) & (np.abs(lam) < 2000.0)]  # resolved low modes
+        z_ref = float(np.min(-osc.real / np.abs(osc)))
+        assert float(ds["zeta_min"].sel(k=k).item()) == pytest.approx(z_ref, rel=1e-6)
+
+
+@pytest.mark.parametrize("sample_time", [None, 0.008])
+def test_no_nan_variable_with_reason_ok(sample_time):
+    """Whatever the gains (negative, zero, past k*, k1 = k2 = 0), a map variable that is
+    NaN comes with a reason code other than 0 ('ok')."""
+    for p in (ArmParams.paper(), ArmParams.paper().replace(motor_lag=0.002)):
+        ds = stability_map(
+            p, k=np.linspace(-2.0, 20.0, 12), k1=[0.0, 79.2, 1000.0], k2=[0.0, 50.0],
+            sample_time=sample_time, n_modes=8, progress=False,
+        )  # fmt: skip
+        bad = np.zeros(ds["reason"].shape, dtype=bool)
+        for name in ("rate", "decay_rate", "rate_vibration", "zeta_min", "omega_least"):
+            bad |= ~np.isfinite(ds[name].values)
+        assert not np.any(bad & (ds["reason"].values == 0))
+
+
+def test_zeta_min_undecided_when_a_less_damped_mode_is_unresolved():
+    """8 ms loop, 1 % damping, the paper's gains: at N = 6 the least damped arm mode
+    moves by more than 1e-3 between 6 and 12 modes, and the least damped resolved value
+    (0.025) is 4x the truth. The map says zeta_min is undecided there (reason 5), and at
+    N = 16, where the modes are resolved, gives the least damping of the dense 32-mode
+    closed loop to its stated accuracy (values resolved to 1e-3 relative: 1e-3 absolute
+    in a damping ratio)."""
+    p = ArmParams.paper().replace(damping_ratio=0.01)
+    T, g = 0.008, Gains(0.85, 79.2, 0.5)
+    low = map_point(p, g, sample_time=T, n_modes=6)
+    assert low["stable"] and low["reason"] == 5
+    high = map_point(p, g, sample_time=T, n_modes=16)
+    lam = np.log(np.linalg.eigvals(sampled_loop(p, T, 32).closed_loop(g)).astype(complex)) / T
+    osc = lam[(lam.imag > 1e-6) & (np.abs(lam) < 2000.0)]
+    assert high["reason"] == 0
+    assert high["zeta_min"] == pytest.approx(float(np.min(-osc.real / np.abs(osc))), abs=1e-3)

@@ -26,7 +26,16 @@ Per point (gains g):
    tolerance 1e-9 1/s;
 6. ``reason``: 0 ok, 1 not converged in N, 2 non-finite intermediate result (the
    point's matrices or eigenvalues overflowed: a huge gain), 3 the decay rate is
-   set by the high-mode law, not by a resolved value.
+   set by the high-mode law, not by a resolved value, 4 the verdict is sound but no
+   oscillatory eigenvalue is resolved (to 1e-3), so ``zeta_min``, ``omega_least`` and
+   ``rate_vibration`` are NaN, 5 the verdict is sound but an oscillatory value that is
+   not resolved is less damped than ``zeta_min`` (which then holds the least damped
+   resolved value, a bound the truth may undercut: raise ``n_modes``). A NaN variable
+   never comes with reason 0.
+
+An eigenvalue that is an open-loop pole the loop does not see (every arm mode at
+k = 0) is no zero of the secular function, so Newton leaves it: it is taken as that
+pole and resolved against the 2N loop's poles (:func:`_decoupled`).
 """
 
 from __future__ import annotations
@@ -57,6 +66,8 @@ REASONS = {
     1: "not converged in N (the deciding eigenvalue moves between N and 2N modes)",
     2: "non-finite intermediate result (overflow of the point's matrices or eigenvalues)",
     3: "decay rate set by the high-mode law of the PDE, not by a resolved eigenvalue",
+    4: "no resolved oscillatory eigenvalue: zeta_min, omega_least, rate_vibration undefined",
+    5: "zeta_min undecided: an oscillatory eigenvalue not resolved in N is less damped",
 }
 
 #: name -> (dtype, fill value)
@@ -108,6 +119,8 @@ class _Prepared:
     fn2: Any  # 2N modes
     omega1: float
     tail_rho: float  # sampled: bound of |z| of the modes beyond N
+    poles: NDArray[Any]  # open-loop poles of D_N (modal; sampled: rigid and modal too)
+    poles2: NDArray[Any]  # the same of D_2N
 
 
 @lru_cache(maxsize=32)
@@ -141,7 +154,7 @@ def prepare(cfg: MapConfig) -> _Prepared:
     m0s = m0 * d[None, :] / d[:, None]
     mgs = mg * d[None, None, :] / d[None, :, None]
     mqs = mq * d[None, None, None, :] / d[None, None, :, None]
-    return _Prepared(m0s, mgs, mqs, fn, fn2, float(om[0]), tail_rho)
+    return _Prepared(m0s, mgs, mqs, fn, fn2, float(om[0]), tail_rho, fn.poles(), fn2.poles())
 
 
 #: bins per decade of |k| for the tail law of many distinct shear gains (3.7 % apart)
@@ -275,9 +288,42 @@ def _polish_and_drift(
     failed). Roots of one row belong to the point of that row of g."""
     v1, _ = newton_batch(pr.fn, v, g, iterations=8)
     moved = np.abs(v1 - v) > 1e-3 * np.maximum(np.abs(v), pr.omega1 * 1e-6)
-    v1 = np.where(moved | ~np.isfinite(v1) | trivial, v, v1)
+    failed = moved | ~np.isfinite(v1)
+    v1 = np.where(failed | trivial, v, v1)
     v2, _ = newton_batch(pr.fn2, v1, g, iterations=10)
-    return v1, np.where(np.isfinite(v2), np.abs(v2 - v1), np.inf)
+    drift = np.where(np.isfinite(v2), np.abs(v2 - v1), np.inf)
+    return _decoupled(pr, v1, drift, failed & ~trivial)
+
+
+#: a root this close (relative) to an open-loop pole, where Newton on D fails, is that
+#: pole: a mode the loop does not see (k = 0, or a zero of the sensor's row)
+POLE_MATCH = 1e-9
+
+
+def _decoupled(
+    pr: _Prepared, v: NDArray[Any], drift: NDArray[Any], failed: NDArray[Any]
+) -> tuple[NDArray[Any], NDArray[Any]]:
+    """Roots that are open-loop poles of the N-mode loop with zero residue in D (a mode
+    decoupled from the loop: every arm mode at k = 0) are no zeros of D, so Newton on D
+    leaves them and their 2N drift reads as unresolved. They are eigenvalues of both
+    loops exactly when the 2N loop has the same pole (the cantilever modes 1..N are the
+    same in both; the residual mode is not): such a root takes the pole's value and, as
+    its drift, the distance to the nearest pole of D_2N. Other roots are unchanged."""
+    idx = np.flatnonzero(failed)
+    if idx.size == 0 or pr.poles.size == 0:
+        return v, drift
+    flat_v, flat_d = v.reshape(-1).copy(), drift.reshape(-1).copy()
+    r = flat_v[idx]
+    tol = POLE_MATCH * np.maximum(np.abs(r), 1e-12)
+    d1 = np.abs(r[:, None] - pr.poles[None, :])
+    near = d1.min(axis=1) <= tol
+    if np.any(near):
+        p1 = pr.poles[np.argmin(d1[near], axis=1)]
+        d2 = np.abs(p1[:, None] - pr.poles2[None, :]).min(axis=1)
+        j = idx[near]
+        flat_v[j] = p1
+        flat_d[j] = np.minimum(flat_d[j], d2)
+    return flat_v.reshape(v.shape), flat_d.reshape(drift.shape)
 
 
 def _resolution(
@@ -439,10 +485,18 @@ def compute_chunk(
     j = np.argmin(zeta, axis=1)
     zmin = zeta[rows, j]
     wl = np.where(np.isfinite(zmin), np.abs(lam[rows, j].imag), np.nan)
-    zmin = np.where(np.isfinite(zmin), zmin, np.nan)
+    # an oscillatory value that is not resolved and less damped than zmin could be the
+    # least damped one (a mode the N-mode model misplaces): zmin is then undecided.
+    # _check_roots checked every value whose N-mode damping lies at or below zmin.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z_un = np.where(~loose & _oscillatory(lam), -lam.real / np.abs(lam), np.inf).min(axis=1)
+    z_undecided = z_un < zmin
+    zmin = np.where(np.isfinite(zmin), zmin + 0.0, np.nan)  # + 0.0: no -0.0 on the axis
     rv = np.where(osc, lam.real, -np.inf).max(axis=1)
     reason = np.where(converged, 0, 1).astype(np.int8)
     reason = np.where(converged & (tail >= np.where(any_res, rate, -np.inf)), 3, reason)
+    reason = np.where((reason == 0) & ~(np.isfinite(zmin) & np.isfinite(rv)), 4, reason)
+    reason = np.where((reason == 0) & z_undecided, 5, reason)
     out["rate"][ok] = np.where(any_res, rate, np.nan)
     out["decay_rate"][ok] = decay
     out["rate_vibration"][ok] = np.where(np.isfinite(rv), rv, np.nan)
