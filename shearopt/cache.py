@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ._atomic import atomic_write_text
+
 __all__ = ["input_key", "cached_json"]
+
+log = logging.getLogger("shearopt")
 
 
 def input_key(inputs: dict[str, Any]) -> str:
@@ -18,18 +23,33 @@ def input_key(inputs: dict[str, Any]) -> str:
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
+def _canonical(inputs: Any) -> str:
+    return json.dumps(inputs, sort_keys=True, default=float)
+
+
 def cached_json(
     cache_dir: str | os.PathLike[str], name: str, inputs: dict[str, Any], compute: Callable[[], Any]
 ) -> Any:
     """Return the cached JSON result for these inputs, computing and storing it if absent.
-    The file is written atomically (temporary file, then rename)."""
+
+    The file is written atomically (:mod:`shearopt._atomic`: a temporary file unique to
+    the writer, then a rename), so concurrent runs never read or leave a half-written
+    entry. An entry that cannot be read, or that holds other inputs, is computed again
+    and replaced (with a warning), never returned."""
     d = Path(cache_dir)
     d.mkdir(parents=True, exist_ok=True)
     path = d / f"{name}-{input_key(inputs)}.json"
     if path.exists():
-        return json.loads(path.read_text())["result"]
+        try:
+            entry = json.loads(path.read_text())
+            if _canonical(entry["inputs"]) == _canonical(inputs):
+                return entry["result"]
+            why = "it holds other inputs"
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            why = f"it cannot be read ({exc.__class__.__name__}: {exc})"
+        log.warning("cache entry %s is computed again: %s", path, why)
     result = compute()
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"inputs": inputs, "result": result}, indent=1, default=float))
-    os.replace(tmp, path)
+    atomic_write_text(
+        path, json.dumps({"inputs": inputs, "result": result}, indent=1, default=float)
+    )
     return result

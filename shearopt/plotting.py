@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ._atomic import atomic_path
 
 __all__ = ["plot_design", "plot_map_slice", "plot_responses", "plot_xy", "save"]
 
@@ -25,10 +29,24 @@ def _plt() -> Any:
 def save(fig: Any, path: Any, dpi: int = 120) -> None:
     """Write ``fig`` as PNG (``dpi`` [1/inch]) and close it. zlib level 3 instead of
     Pillow's 6: the same image, 1 % larger, encoded in half the time (measured on the
-    report's figures)."""
-    kw = {"pil_kwargs": {"compress_level": 3}} if str(path).lower().endswith(".png") else {}
-    fig.savefig(path, dpi=dpi, bbox_inches="tight", **kw)
-    _plt().close(fig)
+    report's figures). A path is written atomically (:mod:`shearopt._atomic`: a
+    temporary sibling with the same suffix, then a rename), so concurrent runs or a
+    kill never leave a half-written image; a file object is written as it is."""
+    plt = _plt()
+    try:
+        if not isinstance(path, (str, os.PathLike)):
+            fig.savefig(path, dpi=dpi, bbox_inches="tight")
+            return
+        target = Path(path)
+        fmt = target.suffix[1:].lower()
+        if not fmt:  # matplotlib's own rule: the default format, appended to the name
+            fmt = str(plt.rcParams["savefig.format"])
+            target = Path(str(path).rstrip(".") + "." + fmt)
+        kw = {"pil_kwargs": {"compress_level": 3}} if fmt == "png" else {}
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt, **kw)
+    finally:
+        plt.close(fig)
 
 
 def _bound_curves(

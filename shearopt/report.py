@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
+from ._atomic import atomic_path, atomic_write_text
 from .params import ArmParams, Gains
 
 __all__ = ["reproduce", "Section"]
@@ -225,8 +226,9 @@ def section_maps(out: Path, quick: bool) -> Section:
             "critical shear gain of about 1.0-1.3 V m^2 (grey: unstable).",
         )
     )
-    ds.to_netcdf(out / "map_continuous.nc")
-    ds2.to_netcdf(out / "map_sampled.nc")
+    for data, name in ((ds, "map_continuous.nc"), (ds2, "map_sampled.nc")):
+        with atomic_path(out / name) as tmp:
+            data.to_netcdf(tmp)
     s.numbers["sampled_stable_share"] = float(ds2.stable.mean())
     return s
 
@@ -712,9 +714,10 @@ def reproduce(
         "python": platform.python_version(),
         "paper parameters": json.dumps(ArmParams.paper().to_dict()),
     }
-    (out / "report.md").write_text(_md(sections, meta))
-    (out / "index.html").write_text(_html(sections, meta, out))
-    (out / "numbers.json").write_text(
-        json.dumps({s.title: s.numbers for s in sections}, indent=1, default=str)
+    atomic_write_text(out / "report.md", _md(sections, meta))
+    atomic_write_text(out / "index.html", _html(sections, meta, out))
+    atomic_write_text(
+        out / "numbers.json",
+        json.dumps({s.title: s.numbers for s in sections}, indent=1, default=str),
     )
     return out

@@ -15,6 +15,7 @@ import numpy as np
 import xarray as xr
 
 from shearopt import ArmParams
+from shearopt._atomic import atomic_path
 from shearopt.boundary import stability_boundary
 from shearopt.cache import input_key
 from shearopt.maps import stability_map
@@ -69,7 +70,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 executor="serial" if ns.quick else None,
                 **kw,
             )  # type: ignore[arg-type]
-            ds.to_netcdf(path)
+            with atomic_path(path) as tmp:
+                ds.to_netcdf(tmp)
         fig = plot_map_slice(
             ds, "k", "k1", var="zeta_min", boundary=bd if "continuous" in name else None
         )

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shearopt._atomic import atomic_write_text
 from shearopt.cache import cached_json
 from shearopt.design.motion import design_motion
 from shearopt.design.result import MotionDesign
@@ -140,7 +141,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"- {name}: the loop is unstable at frequency errors "
                 + ", ".join(f"{v:+.3f}" for v in bad)
             )
-    (out / "motion_design.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(out / "motion_design.md", "\n".join(lines) + "\n")
     summary = {
         "designs": {
             k: {
@@ -161,7 +162,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         },
         "unresolved_sensitivity_points": int((~freq["resolved"]).sum()),
     }
-    (out / "motion_design.json").write_text(json.dumps(summary, indent=1, default=str))
+    atomic_write_text(out / "motion_design.json", json.dumps(summary, indent=1, default=str))
     print("\n".join(lines))
     return 0
 

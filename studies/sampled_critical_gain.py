@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from shearopt import ArmParams, Gains
+from shearopt._atomic import atomic_write_text
 from shearopt.cache import cached_json
 from shearopt.sampled import sampled_loop, scan_shear_gain
 
@@ -78,8 +79,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     md = to_markdown(rows)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "sampled_critical_gain.md").write_text(md + "\n")
-    (out / "sampled_critical_gain.json").write_text(json.dumps(rows, indent=1))
+    atomic_write_text(out / "sampled_critical_gain.md", md + "\n")
+    atomic_write_text(out / "sampled_critical_gain.json", json.dumps(rows, indent=1))
     print(md)
     return 0
 

@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from .._atomic import atomic_write_text
 from . import options as o
 
 HELP = "motion design for the 8 ms loop: gains, shear filter, shaped reference or input shaper"
@@ -92,7 +93,7 @@ def run(ns: argparse.Namespace) -> int:
         progress=not ns.no_progress,
     )
     path = out / "design.json"
-    path.write_text(des.to_json())
+    atomic_write_text(path, des.to_json())
     png = out / "design.png"
     des.plot(png)
     w = des.worst

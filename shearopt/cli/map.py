@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import atomic_path
 from ..params import Gains
 from . import options as o
 
@@ -83,7 +84,8 @@ def run(ns: argparse.Namespace) -> int:
         ds["delay_margin"] = dm.delay_margin
         ds["crossing_frequency"] = dm.crossing_frequency
     nc = out / "map.nc"
-    ds.to_netcdf(nc)
+    with atomic_path(nc) as tmp:  # runs sharing --out: the last one wins, whole
+        ds.to_netcdf(tmp)
     png = _figure(ds, params, ns, out)
     n_st, n = int(ds.stable.sum()), int(ds.stable.size)
     n_conv = int(ds.converged.sum())
@@ -121,7 +123,8 @@ def _exact(params: Any, k: Any, k1: Any, k2: Any, ns: argparse.Namespace, out: A
     }
     ds = exact_stable_map(params, vals["k"], vals["k1"], vals["k2"])
     nc = out / "map.nc"
-    ds.to_netcdf(nc)
+    with atomic_path(nc) as tmp:  # runs sharing --out: the last one wins, whole
+        ds.to_netcdf(tmp)
     x, y = list(ds.stable.dims)
     png = out / "map.png"
     shown = ds.assign(region_id=ds.region.astype(float))
