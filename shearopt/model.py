@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 from .linear import LinearModel
 from .modes import ModeSet, cantilever_modes, static_deflection
 from .params import ArmParams, Gains
+from .resources import check_memory, check_work
 
 __all__ = ["ModalModel", "OUTPUT_UNITS", "modal_damping"]
 
@@ -140,6 +141,21 @@ _BUILT_MAX = 128
 _BUILT_MODES = 64
 
 
+def _check_build(n_modes: int) -> None:
+    """Refuse a CasADi build beyond the memory or work budget, before it starts.
+
+    The symbolic model and its Jacobians grow like N^2 (every modal acceleration sees
+    the cart acceleration, which sees every mode through the shear signal). Measured
+    (paper's arm, fresh process, build then one linearize; peak RSS growth and wall
+    time on the 2-core reference machine): N = 64: 3 MiB, 0.09 s; 128: 12 MiB, 0.36 s;
+    256: 41 MiB, 1.4 s; 512: 162 MiB, 6.7 s; 1024: 636 MiB, 16 s. So about 640 B and
+    2e-5 s per N^2: N = 2048 needs ~2.5 GiB and ~85 s."""
+    n2 = float(n_modes) ** 2
+    hint = f"use fewer modes (n_modes = {n_modes} [-]; N = 16 is converged to 1e-11)"
+    check_memory(640.0 * n2, f"ModalModel with n_modes = {n_modes} [-]", hint)
+    check_work(2e-5 * n2, f"building ModalModel with n_modes = {n_modes} [-]", hint)
+
+
 class ModalModel:
     """The closed loop of the paper as a CasADi model of N cantilever modes.
 
@@ -175,13 +191,20 @@ class ModalModel:
             raise ValueError("params must be an ArmParams")
         from . import _validate as check
 
-        # the symbolic model grows like n_modes^2; 2048 modes (a 4000-state model) is far
-        # beyond any converged use (N = 16 matches the low modes to 1e-11)
+        # 2048 modes (a 4000-state model) is far beyond any converged use (N = 16
+        # matches the low modes to 1e-11)
         n_modes = check.integer("n_modes", n_modes, lo=1, hi=2048)
+        if not isinstance(residual, (bool, np.bool_)):
+            raise TypeError(
+                f"residual must be True or False (a bool) [-], got {residual!r} "
+                f"({type(residual).__name__})"
+            )
         self.params = params
         self.n_modes = int(n_modes)
         self.residual = bool(residual)
         key = (params, self.n_modes, self.residual)
+        if key not in _BUILT:
+            _check_build(self.n_modes)
         built = _BUILT.pop(key, None)
         if built is None:
             self.modes = cantilever_modes(params, self.n_modes, residual=self.residual)
