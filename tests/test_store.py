@@ -235,3 +235,178 @@ def test_two_writers_on_one_new_store(tmp_path):
     assert len(lines) == len(set(lines))  # no chunk computed twice
     n_chunks = len(_chunk_files(store, "rate"))
     assert len(lines) == n_chunks
+
+
+# -- coordinates, attributes and array metadata: checked against the inputs on open ------
+
+
+@pytest.fixture(scope="module")
+def base_store(tmp_path_factory):
+    store = tmp_path_factory.mktemp("base") / "base.zarr"
+    stability_map(ArmParams.paper(), store=store, **KW)
+    return store
+
+
+def _copy(base: Path, tmp_path: Path) -> Path:
+    import shutil
+
+    store = tmp_path / "s.zarr"
+    shutil.copytree(base, store)
+    return store
+
+
+def _edit_json(file: Path, edit) -> None:
+    meta = json.loads(file.read_text())
+    edit(meta)
+    file.write_text(json.dumps(meta))
+
+
+def _resume(store: Path, monkeypatch):
+    counter = _Counter(grid.compute_chunk)
+    monkeypatch.setattr(grid, "compute_chunk", counter)
+    ds = stability_map(ArmParams.paper(), store=store, **KW)
+    return ds, counter.calls
+
+
+def _assert_true_map(ds, fresh):
+    """Axes and attributes as the call's inputs give them (not as read from any store)."""
+    for dim in ("k", "k1", "k2"):
+        np.testing.assert_array_equal(ds[dim].values, AXES[dim])
+        assert ds[dim].dtype == np.float64
+    assert ds.attrs["n_modes"] == KW["n_modes"]
+    assert ds.attrs["check_modes"] == 2 * KW["n_modes"]
+    assert json.loads(ds.attrs["params"]) == ArmParams.paper().to_dict()
+    for v in VARS:
+        assert ds[v].dtype == fresh[v].dtype
+        assert ds[v].attrs.get("units") == grid.UNITS[v]
+    _same(ds, fresh)
+
+
+def _coordinate_chunk(store: Path, dim: str) -> Path:
+    (file,) = [p for p in (store / dim / "c").rglob("*") if p.is_file()]
+    return file
+
+
+def _double_k(store: Path) -> None:
+    import zarr
+
+    k = zarr.open_group(str(store), mode="r+")["k"]
+    k[:] = 2 * np.asarray(k[:])
+
+
+def _flip_coordinate_byte(store: Path) -> None:
+    file = _coordinate_chunk(store, "k")
+    b = bytearray(file.read_bytes())
+    b[len(b) // 2] ^= 0xFF
+    file.write_bytes(bytes(b))
+
+
+def _delete_coordinate_chunk(store: Path) -> None:
+    _coordinate_chunk(store, "k1").unlink()
+
+
+def _coordinate_as_float32(store: Path) -> None:
+    _edit_json(store / "k2" / "zarr.json", lambda m: m.update(data_type="float32"))
+
+
+def _n_modes(store: Path) -> None:
+    _edit_json(store / "zarr.json", lambda m: m["attributes"].update(n_modes=7))
+
+
+def _params(store: Path) -> None:
+    def edit(m):
+        p = json.loads(m["attributes"]["params"])
+        p["alpha"] = 2 * p["alpha"]
+        m["attributes"]["params"] = json.dumps(p)
+
+    _edit_json(store / "zarr.json", edit)
+
+
+def _scale_factor(store: Path) -> None:  # xarray would multiply rate by 2 on read
+    _edit_json(store / "rate" / "zarr.json", lambda m: m["attributes"].update(scale_factor=2.0))
+
+
+@pytest.mark.parametrize(
+    "damage, node",
+    [
+        (_double_k, "k"),
+        (_flip_coordinate_byte, "k"),
+        (_delete_coordinate_chunk, "k1"),
+        (_coordinate_as_float32, "k2"),
+        (_n_modes, "zarr.json"),
+        (_params, "zarr.json"),
+        (_scale_factor, "rate"),
+    ],
+    ids=["double k", "flip k byte", "delete k1 chunk", "k2 float32", "n_modes", "params", "scale"],
+)
+def test_damaged_coordinate_or_attribute_is_repaired(
+    base_store, tmp_path, fresh, monkeypatch, damage, node
+):
+    """The review's probes: each returned the edited axis or attribute with exit 0.
+    Now the store is rewritten from the sweep's inputs, the repair names the file, no
+    chunk is computed again, and the next open finds nothing to repair."""
+    store = _copy(base_store, tmp_path)
+    damage(store)
+    ds, calls = _resume(store, monkeypatch)
+    _assert_true_map(ds, fresh)
+    assert calls == 0
+    repairs = json.loads(ds.attrs["store_repairs"])
+    assert [r["file"] for r in repairs] == [str(store / node)]
+    again, calls = _resume(store, monkeypatch)
+    assert json.loads(again.attrs["store_repairs"]) == [] and calls == 0
+    _assert_true_map(again, fresh)
+
+
+@pytest.mark.parametrize("edit", ["float32", "dimension_names", "deleted"])
+def test_edited_variable_layout_is_recreated_and_recomputed_once(
+    base_store, tmp_path, fresh, monkeypatch, edit
+):
+    """A variable's dtype edited to float32 used to recompute every chunk on every resume
+    and return float32; now the array is recreated as float64, every chunk is computed
+    once, and the next resume computes nothing."""
+    store = _copy(base_store, tmp_path)
+    meta = store / "rate" / "zarr.json"
+    if edit == "float32":
+        _edit_json(meta, lambda m: m.update(data_type="float32"))
+    elif edit == "dimension_names":
+        _edit_json(meta, lambda m: m.update(dimension_names=["k1", "k", "k2"]))
+    else:
+        meta.unlink()
+    n_chunks = len(_chunk_files(base_store, "rate"))
+    ds, calls = _resume(store, monkeypatch)
+    assert calls == n_chunks
+    _assert_true_map(ds, fresh)
+    assert [r["file"] for r in json.loads(ds.attrs["store_repairs"])] == [str(store / "rate")]
+    again, calls = _resume(store, monkeypatch)
+    assert calls == 0 and json.loads(again.attrs["store_repairs"]) == []
+    _assert_true_map(again, fresh)
+
+
+@pytest.mark.parametrize("field", ["version", "key"])
+def test_edited_identity_is_refused_naming_the_file(base_store, tmp_path, field):
+    store = _copy(base_store, tmp_path)
+    ident = store / "shearopt" / "zarr.json"
+    _edit_json(ident, lambda m: m["attributes"].update({field: "1"}))
+    with pytest.raises(StoreError, match=str(ident)):
+        stability_map(ArmParams.paper(), store=store, **KW)
+
+
+def test_unreadable_identity_is_refused_naming_the_file(base_store, tmp_path):
+    store = _copy(base_store, tmp_path)
+    ident = store / "shearopt" / "zarr.json"
+    ident.write_text(ident.read_text()[:15])
+    with pytest.raises(StoreError, match=str(ident)):
+        stability_map(ArmParams.paper(), store=store, **KW)
+
+
+def test_finished_netcdf_store_is_repaired_before_it_is_written(tmp_path, fresh, monkeypatch):
+    """A '.nc' store: the netCDF written from a damaged sidecar has the true axis."""
+    import xarray as xr
+
+    path = tmp_path / "m.nc"
+    stability_map(ArmParams.paper(), store=path, **KW)
+    _double_k(Path(str(path) + ".parts.zarr"))
+    stability_map(ArmParams.paper(), store=path, **KW)
+    back = xr.load_dataset(path)
+    np.testing.assert_array_equal(back.k.values, AXES["k"])
+    _same(back, fresh)

@@ -34,6 +34,7 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from .. import _validate as check
+from .._atomic import atomic_path
 from .._pool import explain_broken_pool, is_broken, process_pool, shutdown_pool
 from ..bounds import bounds_hold
 from ..modes import first_eigenvalue
@@ -322,6 +323,7 @@ def stability_map(
         ds = xr.open_zarr(str(st.path), chunks=None, consolidated=False)
         if n_points * n_vars * 9 <= _in_memory_limit():
             ds = ds.load()
+        st.confirm(ds)  # what is returned is the sweep's axes, dtypes and attributes
         ds.attrs["store_repairs"] = json.dumps(st.repairs)
     else:
         assert results is not None
@@ -336,9 +338,8 @@ def stability_map(
     ds["bounds_computed"] = (["k", "k1", "k2"], bounds_hold(params, gk, gk1, gk2, lam1))
     ds["bounds_quoted"] = (["k", "k1", "k2"], bounds_hold(params, gk, gk1, gk2, PAPER_LAMBDA1))
     if nc_path is not None:
-        tmp = nc_path.with_name(nc_path.name + ".tmp")
-        ds.to_netcdf(tmp)
-        os.replace(tmp, nc_path)
+        with atomic_path(nc_path) as tmp:  # concurrent writers: the last one wins, whole
+            ds.to_netcdf(tmp)
     return ds
 
 
