@@ -101,7 +101,11 @@ class Response:
         return ds
 
     def to_netcdf(self, path: Any) -> None:
-        self.to_dataset().to_netcdf(path)
+        """Write :meth:`to_dataset` to ``path`` atomically (temporary sibling, then rename)."""
+        from ._atomic import atomic_path  # here, not at the top: this change keeps to the method
+
+        with atomic_path(path) as tmp:
+            self.to_dataset().to_netcdf(tmp)
 
     def plot(self, signal: str = "tip", ax: Any = None, **kw: Any) -> Any:
         from .plotting import plot_responses
