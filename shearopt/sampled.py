@@ -672,3 +672,70 @@ def _damping_family(params: ArmParams, n_modes: int, zeta_max: float) -> Any:
         if not np.allclose(a, b, rtol=1e-12, atol=1e-12 * max(1.0, float(np.abs(b).max()))):
             return None
     return at
+
+
+def held_loop_matrices(
+    plant: HeldPlant,
+    T: float,
+    computation_delay: float,
+    gains: NDArray[Any],
+    filters: NDArray[Any] | None = None,
+) -> NDArray[Any]:
+    """The one-period map of the simulated digital loop (saturation off, reference and
+    noise zero) for P candidates, shape (P, n, n): the recursion of
+    :func:`shearopt.simulate.simulate` and :class:`shearopt.design.batched.BatchedLoop`
+    applied to the unit vectors of its state [xi, s1, s2, f1, f2, V_{j-1} ..
+    V_{j-m-1}] (plant state, the shear filter's past inputs and outputs, the buffered
+    commands). Its spectral radius decides whether a simulation grows. [-]
+
+    Parameters
+    ----------
+    plant : HeldPlant
+    T : float
+        Sampling period. [s]
+    computation_delay : float
+        tau_c between sampling and applying a voltage. [s]
+    gains : array (P, 3)
+        (k, k1, k2). [V m^2, V/m, V/(m s)]
+    filters : array (P, 5), optional
+        (b0, b1, b2, a1, a2) of the shear filter F(z) (default none).
+    """
+    g = np.atleast_2d(np.asarray(gains, dtype=float))
+    P = g.shape[0]
+    flt = np.broadcast_to(
+        np.array([1.0, 0.0, 0.0, 0.0, 0.0]) if filters is None else np.asarray(filters, float),
+        (P, 5),
+    )
+    m, f = split_delay(computation_delay, T)
+    nx = plant.F.shape[0]
+    nh = m + 1  # V_{j-1} .. V_{j-m-1}
+    n = nx + 4 + nh
+    if f == 0.0:
+        e_t, g_t = plant.free(T)
+        a_j, b_new, b_old = e_t @ plant.J, e_t @ plant.Jv + g_t, np.zeros(nx)
+        e_i = e_t[:, 1]
+    else:
+        e1, g1 = plant.free(f * T)
+        e2, g2 = plant.free((1.0 - f) * T)
+        a_j, b_old, b_new = e2 @ plant.J @ e1, e2 @ plant.J @ g1, e2 @ plant.Jv + g2
+        e_i = a_j[:, 1]
+    z = np.eye(n)  # columns: the unit states
+    xi, s1, s2, f1, f2, hist = z[:nx], z[nx], z[nx + 1], z[nx + 2], z[nx + 3], z[nx + 4 :]
+    x, integral, sig = plant.Cy[0] @ xi, plant.Cy[1] @ xi, plant.Cy[2] @ xi
+    b0, b1, b2, a1, a2 = (flt[:, i, None] for i in range(5))
+    sf = b0 * sig + b1 * s1 + b2 * s2 - a1 * f1 - a2 * f2  # (P, n)
+    v = -g[:, 1, None] * x - g[:, 2, None] * integral - g[:, 0, None] * sf
+    full = np.concatenate([v[:, None, :], np.broadcast_to(hist, (P, nh, n))], axis=1)
+    out = np.empty((P, n, n))
+    out[:, :nx] = (
+        (a_j @ xi)[None]
+        + b_new[None, :, None] * full[:, m, None, :]
+        + b_old[None, :, None] * full[:, m + 1, None, :]
+        + (T * e_i[:, None] * x[None, :])[None]
+    )
+    out[:, nx] = sig
+    out[:, nx + 1] = s1
+    out[:, nx + 2] = sf
+    out[:, nx + 3] = f1
+    out[:, nx + 4 :] = full[:, :nh]
+    return out
