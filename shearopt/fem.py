@@ -91,7 +91,11 @@ class FEMResponse:
     """Time response of the FEM closed loop on ``t`` [s]: cart ``x`` [m], ``tip``
     x + w(l) [m], ``deflection`` [m], ``shear`` (sensor) [m^-2], ``voltage`` [V],
     ``energy`` E(t) of the paper's (13) for y = w'' [m^-1 s^-2], and its boundary
-    rate x_tt w_t'''(0) [m^-1 s^-3] (the identity dE/dt = x_tt y_t'(root))."""
+    rate x_tt w_t'''(0) [m^-1 s^-3] (the identity dE/dt = x_tt y_t'(root)).
+
+    ``diverged``, ``unstable`` and ``diverged_at`` [s] as in
+    :class:`shearopt.simulate.Response` (the divergence policy of
+    :mod:`shearopt.simulate`): a diverged response stops before ``diverged_at``."""
 
     t: NDArray[Any]
     x: NDArray[Any]
@@ -101,6 +105,9 @@ class FEMResponse:
     voltage: NDArray[Any]
     energy: NDArray[Any]
     energy_rate_boundary: NDArray[Any]
+    diverged: bool = False
+    unstable: bool = False
+    diverged_at: float | None = None
 
 
 class FEMModel:
@@ -455,20 +462,68 @@ class FEMModel:
         t_final: float,
         dt: float = 1e-3,
         w0: NDArray[Any] | None = None,
+        on_divergence: str = "raise",
     ) -> FEMResponse:
-        """Response to a reference (callable t -> (xd, xd_t, xd_tt)) from rest, or from
-        the initial nodal deflection ``w0`` [m, rad], by exact first-order-hold stepping
-        of the linear closed loop (no saturation)."""
-        if not (np.isfinite(t_final) and t_final > 0):
-            raise ValueError(f"t_final must be finite and > 0 [s], got {t_final!r}")
+        """Response to a reference (a number [m] or a callable t -> (xd, xd_t, xd_tt),
+        such as :class:`~shearopt.references.SetPoint`) from rest, or from the initial
+        nodal deflection ``w0`` [m, rad], by exact first-order-hold stepping of the
+        linear closed loop (no saturation), on the grid of step ``dt`` [s] up to
+        ``t_final`` [s].
+
+        Divergence as in :func:`shearopt.simulate.simulate`: past |x| or |tip| >
+        1e3 (max |x_d| + l) [m] or non-finite, ``on_divergence='raise'`` raises
+        RuntimeError and ``'flag'`` returns the response up to there, flagged. The
+        memory the run needs is checked against the budget before its arrays are
+        allocated."""
+        import numbers
+
+        from . import _validate as check
+        from .references import SetPoint
+        from .resources import check_memory
+
+        # the divergence policy is shearopt.simulate's (one definition; a function-level
+        # import, as for shearopt.sampled below: simulate sits above the plants)
+        from .simulate import (
+            ON_DIVERGENCE,
+            continuous_growth,
+            divergence_bound,
+            divergence_message,
+            first_divergence,
+            reference_samples,
+        )
+
+        t_final = check.real("t_final", t_final, "s", lo=0.0, lo_open=True)
+        dt = check.real("dt", dt, "s", lo=0.0, lo_open=True)
+        if dt > t_final:
+            raise ValueError(f"dt ({dt:g} s) must not exceed t_final ({t_final:g} s)")
+        check.choice("on_divergence", on_divergence, ON_DIVERGENCE)
+        if isinstance(reference, np.ndarray) and reference.ndim == 0:
+            reference = reference[()]
+        if isinstance(reference, (numbers.Real, np.bool_)):
+            reference = SetPoint(check.real("reference", reference, "m"))
+        elif not callable(reference):
+            raise ValueError(
+                "reference must be a number [m] or a callable t -> (xd [m], xd_t [m/s], "
+                f"xd_tt [m/s^2]) such as SetPoint, got {reference!r} ({type(reference).__name__})"
+            )
         if self.params.voltage_limit is not None:
             raise ValueError("FEMModel.simulate is linear: voltage_limit must be None [V]")
         p = self.params
+        gains = Gains.of(gains)
         A, B, rows = self.closed_loop(gains)
         nz = A.shape[0]
         nt = int(round(t_final / dt)) + 1
+        # the state and its derivative, the modal velocities and accelerations, the
+        # inputs and a dozen signals, all on the time grid
+        check_memory(
+            8.0 * nt * (3 * nz + 24),
+            f"FEMModel.simulate up to t_final = {t_final:g} s at dt = {dt:g} s ({nt} time "
+            f"points of {nz} states)",
+            "shorten t_final [s] or coarsen dt [s]",
+        )
+        unstable, rate = continuous_growth(A)
         t = np.linspace(0.0, t_final, nt)
-        xd, xd_t, xd_tt = reference(t)
+        xd, xd_t, xd_tt = reference_samples(reference, t)
         u = np.stack([xd, xd_t, xd_tt], axis=1)
         h = t[1] - t[0]
         big = np.zeros((nz + 6, nz + 6))
@@ -498,8 +553,55 @@ class FEMModel:
                 c = p.servo_gain
                 z[0, 2] = c * (u[0, 1] / c - gains.k1 * (0.0 - u[0, 0]) - gains.k * s0)
         drive = u[:-1] @ g0.T + np.diff(u, axis=0) @ g1.T
-        for i in range(nt - 1):
-            z[i + 1] = phi @ z[i] + drive[i]
+        bound = divergence_bound(p, xd)
+        pos_rows = np.zeros((2, nz))
+        pos_rows[:, 0] = 1.0
+        pos_rows[1] += rows["tip_deflection"]  # x and tip = x + w(l)
+        end = nt  # a diverging run stops at the first check past the bound
+        with np.errstate(over="ignore", invalid="ignore"):  # divergence is caught below
+            for i in range(nt - 1):
+                z[i + 1] = phi @ z[i] + drive[i]
+                if i % 64 == 63 and not np.all(np.abs(pos_rows @ z[i + 1]) <= bound):
+                    end = i + 2
+                    break
+            resp = self._outputs(gains, A, B, rows, t[:end], z[:end], u[:end])
+        bad = first_divergence(bound, (resp[1], resp[2]), resp[3:])
+        diverged_at = None if bad is None else float(t[bad])
+        if diverged_at is not None:
+            if on_divergence == "raise":
+                what = f"the FEM loop ({self.n_elements} elements)"
+                raise RuntimeError(divergence_message(what, diverged_at, bound, rate, unstable))
+            resp = tuple(a[:bad] for a in resp)
+        t, x, tip, defl, shear, volt, energy, rate_b = resp
+        return FEMResponse(
+            t,
+            x,
+            tip,
+            defl,
+            shear,
+            volt,
+            energy,
+            rate_b,
+            diverged_at is not None,
+            unstable,
+            diverged_at,
+        )
+
+    def _outputs(
+        self,
+        gains: Gains,
+        A: NDArray[Any],
+        B: NDArray[Any],
+        rows: dict[str, Any],
+        t: NDArray[Any],
+        z: NDArray[Any],
+        u: NDArray[Any],
+    ) -> tuple[NDArray[Any], ...]:
+        """(t, x, tip, deflection, shear, voltage, energy, boundary energy rate) of the
+        stepped states z on t: the fields of :class:`FEMResponse`."""
+        p = self.params
+        gains = Gains.of(gains)
+        xd, xd_t = u[:, 0], u[:, 1]
         zdot = z @ A.T + u @ B.T
         sig_z, sig_u = rows["sensor"]
         shear = z @ sig_z + u @ sig_u
@@ -522,10 +624,8 @@ class FEMModel:
         a_s, b_s, g_s = rows["point_shear"]
         shear_pt_dot = wt @ a_s + wtt @ b_s
         # the x_tt feedthrough's derivative, by differences of the smooth cart acceleration
-        shear_pt_dot = shear_pt_dot + g_s * np.gradient(acc, t)
-        return FEMResponse(
-            t, z[:, 0], z[:, 0] + defl, defl, shear, volt, energy, acc * shear_pt_dot
-        )
+        shear_pt_dot = shear_pt_dot + g_s * (np.gradient(acc, t) if t.size > 1 else 0.0 * acc)
+        return (t, z[:, 0], z[:, 0] + defl, defl, shear, volt, energy, acc * shear_pt_dot)
 
 
 def _output_rows(

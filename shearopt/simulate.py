@@ -11,11 +11,32 @@ seeded sensor noise), evaluated between samples for plotting.
 The arm starts at rest with the cart at x = 0. With the ideal servo, switching the
 law on at t = 0 sets the cart velocity to c V(0+) at once; the arm receives the
 matching velocity impulse (dq -> dq - gamma c V(0+)).
+
+Divergence (the same policy in :func:`simulate`, :meth:`shearopt.fem.FEMModel.simulate`
+and :meth:`shearopt.design.batched.BatchedLoop.simulate`): a trace *diverges* at the
+first sample where it is non-finite or where |x| or |tip| exceeds the bound
+``BOUND_FACTOR`` (max |x_d| + l) [m] (1e3 times the largest distance the reference
+and the arm span: no stable response of this loop comes near it, and it is reached
+long before float64 overflows). The state is checked as it is stepped, so a diverging
+run stops early. ``on_divergence='raise'`` (the default) raises RuntimeError naming the
+time, the bound and the growth rate; ``'flag'`` returns the result truncated before
+that sample with ``diverged=True`` and ``diverged_at`` [s], so no NaN or inf is ever
+returned. Independently, ``unstable`` says whether the linear loop (saturation off)
+has a growing mode: spectral abscissa > ``STABILITY_TOL`` max(1, max |lambda|) [1/s]
+(the continuous loop; the relative tolerance is far above eig's backward error,
+~1e-16 ||A||; at the paper's 16-mode spectral scale, 2.4e5 1/s, a rate below it,
+2.4e-4 1/s, takes more than an hour to grow by e) or spectral radius > 1 + ``STABILITY_TOL``
+(the sampled loop, the recursion's own one-period map). It is reported for any
+horizon, because an unstable loop never settles, however slowly it grows (k2 = -0.5:
+6e-3 1/s, a factor 1.02 over 3 s); ``info['growth_rate']`` [1/s] and
+``info['growth']`` (e^(rate t_final)) say how much that matters on this horizon.
+It does not raise by itself: a trace that stays inside the bound is a valid answer.
 """
 
 from __future__ import annotations
 
 import json
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,11 +48,87 @@ from .metrics import residual_vibration, step_info, tracking_error
 from .model import ModalModel
 from .params import ArmParams, Gains
 from .references import SetPoint, as_reference
-from .sampled import HeldPlant, held_plant, split_delay
+from .sampled import HeldPlant, held_loop_matrices, held_plant, split_delay
 
 __all__ = ["simulate", "simulate_xy", "Response", "ResponseXY"]
 
 SIGNALS = ("x", "tip", "deflection", "shear", "voltage", "cart_velocity")
+
+BOUND_FACTOR = 1e3
+"""A trace diverges past |x| or |tip| > BOUND_FACTOR (max |x_d| + l). [-]"""
+STABILITY_TOL = 1e-9
+"""Relative tolerance of the eigenvalue test of ``unstable`` (see the module docstring). [-]"""
+ON_DIVERGENCE = ("raise", "flag")
+
+
+def divergence_bound(params: ArmParams, xd: Any) -> float:
+    """The bound on |x| and |tip| past which a trace has diverged. [m]"""
+    xd = np.asarray(xd, dtype=float)
+    return BOUND_FACTOR * (float(np.max(np.abs(xd), initial=0.0)) + float(params.length))
+
+
+def first_divergence(bound: float, positions: Any, others: Any = ()) -> int | None:
+    """Index of the first sample where a position signal (|x|, |tip|) exceeds ``bound`` [m]
+    or any signal is non-finite; None if there is none. Signals are 1-D on one grid."""
+    bad = None
+    with np.errstate(invalid="ignore"):
+        for y in positions:
+            b = ~(np.abs(y) <= bound)  # NaN fails the comparison: bad
+            bad = b if bad is None else bad | b
+        for y in others:
+            b = ~np.isfinite(y)
+            bad = b if bad is None else bad | b
+    if bad is None or not bad.any():
+        return None
+    return int(np.argmax(bad))
+
+
+def continuous_growth(A: NDArray[Any]) -> tuple[bool, float]:
+    """(unstable, spectral abscissa [1/s]) of a continuous closed-loop matrix."""
+    ev = np.linalg.eigvals(A)
+    rate = float(np.max(ev.real))
+    return rate > STABILITY_TOL * max(1.0, float(np.max(np.abs(ev)))), rate
+
+
+def sampled_growth(M: NDArray[Any], T: float) -> tuple[NDArray[Any], NDArray[Any]]:
+    """(unstable, growth rate ln(rho) / T [1/s]) of one-period maps M (P, n, n)."""
+    rho = np.abs(np.linalg.eigvals(M)).max(axis=-1)
+    with np.errstate(divide="ignore"):
+        rate = np.log(rho) / T
+    return rho > 1.0 + STABILITY_TOL, rate
+
+
+def _growth_info(rate: float, t_final: float) -> dict[str, float]:
+    with np.errstate(over="ignore"):
+        return {"growth_rate": rate, "growth": float(np.exp(rate * t_final))}
+
+
+def _diverged_metrics(xd: NDArray[Any]) -> dict[str, Any]:
+    inf = float("inf")
+    out: dict[str, Any] = {
+        "peak_voltage": inf,
+        "residual_vibration": {"max": inf, "rms": inf},
+        "tracking_cart": {"rms": inf, "max": inf},
+        "tracking_tip": {"rms": inf, "max": inf},
+    }
+    if xd.size and xd[-1] != 0:
+        keys = step_info(np.array([0.0, 1.0]), np.array([1.0, 1.0]), final=1.0)
+        step = dict.fromkeys(keys, float("nan")) | {"Settled": False}
+        out["cart"], out["tip"] = step, dict(step)
+    return out
+
+
+def divergence_message(what: str, t: float, bound: float, rate: float, unstable: bool) -> str:
+    why = (
+        f"it is unstable with these gains (growth rate {rate:.4g} 1/s)"
+        if unstable
+        else f"the linear loop is stable (growth rate {rate:.4g} 1/s): check the saturation"
+    )
+    return (
+        f"{what} diverged at t = {t:.4g} s (|x| or |tip| beyond {bound:.4g} m = "
+        f"{BOUND_FACTOR:g} x (max |reference| + length), or non-finite): {why}; "
+        "pass on_divergence='flag' for the trace up to there"
+    )
 
 
 @dataclass(frozen=True)
@@ -52,11 +149,27 @@ class Response:
     info: dict[str, Any] = field(default_factory=dict)
     samples: dict[str, NDArray[Any]] | None = None
     """Sampled runs: what the controller saw and did at t_j: 't', 'shear' (with noise), 'voltage'."""
+    diverged: bool = False
+    """The trace left the divergence bound or became non-finite (``on_divergence='flag'``):
+    the arrays stop before ``diverged_at``. See the module docstring."""
+    unstable: bool = False
+    """The linear loop (saturation off) has a growing mode, whatever the horizon: spectral
+    abscissa > 0 (continuous) or spectral radius > 1 (sampled), to ``STABILITY_TOL``."""
+    diverged_at: float | None = None
+    """Time of the first sample past the bound or non-finite (None: not diverged). [s]"""
 
     def metrics(self, after: float | None = None) -> dict[str, Any]:
         """Step metrics of cart and tip (python-control definitions, 2 % band), residual
         tip vibration after ``after`` [s] (default: half the run), tracking error of
-        cart and tip, peak |V| [V]."""
+        cart and tip, peak |V| [V]; and the flags ``diverged`` and ``unstable``.
+
+        A diverged trace has no finite metrics: peak voltage, residual vibration and
+        tracking errors are inf, every step-metric value NaN and ``Settled`` False. An
+        unstable loop never settles: ``Settled`` is False (the values measured over the
+        horizon are kept)."""
+        flags = {"diverged": self.diverged, "unstable": self.unstable}
+        if self.diverged:
+            return flags | _diverged_metrics(self.xd)
         after = float(self.t[-1]) / 2 if after is None else after
         out: dict[str, Any] = {
             "peak_voltage": float(np.abs(self.voltage).max()),
@@ -70,11 +183,16 @@ class Response:
         if np.ptp(self.xd[rest]) == 0 and self.xd[-1] != 0:
             out["cart"] = step_info(self.t, self.x, final=float(self.xd[-1]))
             out["tip"] = step_info(self.t, self.tip, final=float(self.xd[-1]))
-        return out
+            if self.unstable:
+                out["cart"]["Settled"] = out["tip"]["Settled"] = False
+        return flags | out
 
     def to_dict(self) -> dict[str, Any]:
         d = {name: getattr(self, name).tolist() for name in ("t", *SIGNALS, "xd")}
         d["info"] = self.info
+        d["diverged"] = self.diverged
+        d["unstable"] = self.unstable
+        d["diverged_at"] = self.diverged_at
         return d
 
     def to_json(self) -> str:
@@ -98,6 +216,10 @@ class Response:
             ds[n].attrs["units"] = u
         ds["t"].attrs["units"] = "s"
         ds.attrs["info"] = json.dumps(self.info, default=str)
+        # netCDF attributes hold no booleans or None: 0/1, and NaN for "not diverged"
+        ds.attrs["diverged"] = int(self.diverged)
+        ds.attrs["unstable"] = int(self.unstable)
+        ds.attrs["diverged_at"] = np.nan if self.diverged_at is None else self.diverged_at
         return ds
 
     def to_netcdf(self, path: Any) -> None:
@@ -121,11 +243,23 @@ class ResponseXY:
     y: Response
 
     @property
+    def diverged(self) -> bool:
+        """Either axis diverged (``on_divergence='flag'``)."""
+        return self.x.diverged or self.y.diverged
+
+    @property
+    def unstable(self) -> bool:
+        """The loop of either axis is unstable."""
+        return self.x.unstable or self.y.unstable
+
+    @property
     def trace(self) -> tuple[NDArray[Any], NDArray[Any]]:
         return self.x.tip, self.y.tip
 
     def tracking(self, after: float = 0.0) -> dict[str, float]:
         """End-effector distance from the reference point, RMS and max. [m]"""
+        if self.diverged:
+            return {"rms": float("inf"), "max": float("inf")}
         m = self.x.t >= after
         d = np.hypot(self.x.tip - self.x.xd, self.y.tip - self.y.xd)[m]
         return {"rms": float(np.sqrt(np.mean(d**2))), "max": float(d.max())}
@@ -176,6 +310,7 @@ def simulate(
     model: ModalModel | None = None,
     plant: HeldPlant | None = None,
     shear_filter: Any = None,
+    on_divergence: str = "raise",
 ) -> Response:
     """Simulate one axis of the closed loop from rest.
 
@@ -212,7 +347,14 @@ def simulate(
     shear_filter : ShearFilter or (b, a), optional
         Digital filter F(z) applied to the sampled sensor signal before the gain k
         (sampled runs; scipy.signal's (b, a) in powers of z^-1, second order).
+    on_divergence : {'raise', 'flag'}
+        A trace past the divergence bound (see the module docstring): RuntimeError, or
+        the response up to there with ``diverged=True``. Either way ``unstable`` reports
+        the linear loop's eigenvalue test.
     """
+    from . import _validate as check
+
+    check.choice("on_divergence", on_divergence, ON_DIVERGENCE)
     _check(t_final, sample_time, dt)
     if noise is not None and (not np.isfinite(noise) or noise < 0):
         raise ValueError(f"noise must be finite and >= 0 [m^-2], got {noise!r}")
@@ -222,11 +364,14 @@ def simulate(
         raise ValueError("delay needs a sample_time [s]")
     if shear_filter is not None and sample_time is None:
         raise ValueError("shear_filter acts on the sampled signal: give a sample_time [s]")
-    ref = as_reference(SetPoint(0.1) if reference is None else reference)
+    ref = reference_of(reference)
     if not isinstance(gains, Gains):
         raise ValueError("gains must be a Gains (k [V m^2], k1 [V/m], k2 [V/(m s)])")
+    raise_ = on_divergence == "raise"
     if sample_time is None:
-        return _continuous(params, gains, ref, t_final, n_modes, dt or 1e-3, residual, model)
+        return _continuous(
+            params, gains, ref, t_final, n_modes, dt or 1e-3, residual, model, raise_
+        )
     return _sampled(
         params,
         gains,
@@ -242,7 +387,47 @@ def simulate(
         model,
         plant,
         shear_filter,
+        raise_,
     )
+
+
+def reference_of(reference: Any) -> Any:
+    """The reference object of a ``reference`` argument: None (SetPoint(0.1)), any real
+    number or numpy scalar (a set point [m]), a reference object or a callable
+    t -> x_d(t). Non-finite numbers and other types are refused with a ValueError
+    naming ``reference``."""
+    from . import _validate as check
+
+    if reference is None:
+        return SetPoint(0.1)
+    if isinstance(reference, (numbers.Real, np.bool_, np.ndarray)):
+        if isinstance(reference, np.ndarray) and reference.ndim != 0:
+            raise ValueError(
+                f"reference must be a number [m], a reference object or a callable, got an "
+                f"array of shape {reference.shape} (use SampledReference(t, x) for samples)"
+            )
+        return SetPoint(check.real("reference", reference, "m"))
+    try:
+        return as_reference(reference)
+    except ValueError:
+        raise ValueError(
+            "reference must be SetPoint, Circle, Astroid, SampledReference, "
+            f"DiscreteReference, a real number [m] or a callable x_d(t), got {reference!r} "
+            f"({type(reference).__name__})"
+        ) from None
+
+
+def reference_samples(ref: Any, t: NDArray[Any]) -> tuple[NDArray[Any], ...]:
+    """(x_d [m], x_d_t [m/s], x_d_tt [m/s^2]) of a reference object on ``t`` [s], checked
+    finite (a callable may return anything)."""
+    out = tuple(np.asarray(v, dtype=float) + np.zeros_like(t) for v in ref(t))
+    for name, v in zip(("x_d", "x_d_t", "x_d_tt"), out, strict=True):
+        if not np.all(np.isfinite(v)):
+            i = int(np.argmax(~np.isfinite(v)))
+            raise ValueError(
+                f"reference: {name} is not finite at t = {t[i]:.4g} s, got {v[i]!r} [SI]"
+            )
+    return out
 
 
 def simulate_xy(
@@ -288,14 +473,6 @@ def _initial_kick(
     return z
 
 
-def _diverged(lin: Any, gains: Gains, t: float) -> None:
-    rate = float(np.max(np.linalg.eigvals(lin.A).real))
-    raise RuntimeError(
-        f"the continuous loop diverged by t = {t:.4g} s: it is unstable with these gains "
-        f"(spectral abscissa of the modal model {rate:.4g} 1/s; see shearopt.exact_spectrum)"
-    )
-
-
 def _continuous(
     params: ArmParams,
     gains: Gains,
@@ -305,20 +482,27 @@ def _continuous(
     dt: float,
     residual: bool,
     model: ModalModel | None,
+    raise_: bool = True,
 ) -> Response:
     nt = int(round(t_final / dt)) + 1
     _check_size(nt, 2 * n_modes + 6)
     m = model or ModalModel(params, n_modes, residual=residual)
     t = np.linspace(0.0, t_final, nt)
-    xd, xd_t, xd_tt = ref(t)
+    xd, xd_t, xd_tt = reference_samples(ref, t)
     u = np.stack([xd, xd_t, xd_tt], axis=1)
     z0 = _initial_kick(params, m, gains, u[0])
     names = m.output_names
+    lin = m.linearize(gains)  # the linear loop (saturation off): its eigenvalues
+    unstable, rate = continuous_growth(lin.A)
+    bound = divergence_bound(params, xd)
+    ix, itip = names.index("x"), names.index("tip")
+    pos_rows = lin.C[[ix, itip]]
+    pos_feed = u @ lin.D[[ix, itip]].T  # (nt, 2)
+    z = np.empty((nt, m.n_states))
+    z[0] = z0
+    end = nt  # samples computed; a diverging run stops at the first bad check
     if params.voltage_limit is None:
-        lin = m.linearize(gains)
         phi, g0, g1 = _foh(lin.A, lin.B, t[1] - t[0])
-        z = np.empty((nt, m.n_states))
-        z[0] = z0
         du = np.diff(u, axis=0)
         drive = u[:-1] @ g0.T + du @ g1.T
         zi = z0
@@ -326,11 +510,9 @@ def _continuous(
             for i in range(nt - 1):
                 zi = phi @ zi + drive[i]
                 z[i + 1] = zi
-                if i % 256 == 255 and not np.all(np.abs(zi) < 1e100):
-                    _diverged(lin, gains, float(t[i + 1]))
-        if not np.all(np.isfinite(z[-1])) or not np.all(np.abs(z[-1]) < 1e100):
-            _diverged(lin, gains, t_final)
-        y = z @ lin.C.T + u @ lin.D.T
+                if i % 64 == 63 and not np.all(np.abs(pos_rows @ zi + pos_feed[i + 1]) <= bound):
+                    end = i + 2
+                    break
         solver = "lti-foh"
     else:
         import casadi as ca
@@ -348,22 +530,41 @@ def _continuous(
             {"abstol": 1e-12, "reltol": 1e-10},
         )
         gv = np.array(gains.as_array())
-        z = np.empty((nt, m.n_states))
-        z[0] = z0
         umid = 0.5 * (u[:-1] + u[1:])
         for i in range(nt - 1):
             z[i + 1] = np.array(integ(x0=z[i], p=np.concatenate([umid[i], gv]))["xf"]).ravel()
-        y = np.array(m.out.map(nt)(z.T, u.T, np.tile(gv[:, None], (1, nt)))).T
+            # the saturated model's tip and cart are the same linear rows of the state
+            if not np.all(np.abs(pos_rows @ z[i + 1] + pos_feed[i + 1]) <= bound):
+                end = i + 2
+                break
         solver = "casadi-cvodes"
+    h = float(t[1] - t[0])
+    t, z, u, xd = t[:end], z[:end], u[:end], xd[:end]
+    with np.errstate(over="ignore", invalid="ignore"):
+        if params.voltage_limit is None:
+            y = z @ lin.C.T + u @ lin.D.T
+        else:
+            gm = np.tile(gv[:, None], (1, end))
+            y = np.array(m.out.map(end)(z.T, u.T, gm)).T
     col = {n: y[:, i] for i, n in enumerate(names)}
+    bad = first_divergence(bound, (col["x"], col["tip"]), list(col.values()))
+    diverged_at = None if bad is None else float(t[bad])
+    if diverged_at is not None:
+        msg = divergence_message("the continuous loop", diverged_at, bound, rate, unstable)
+        if raise_:
+            raise RuntimeError(msg)
+        t, xd = t[:bad], xd[:bad]
+        col = {n: v[:bad] for n, v in col.items()}
     info = {
         "mode": "continuous",
         "solver": solver,
         "n_modes": m.n_modes,
-        "dt": float(t[1] - t[0]),
+        "dt": h,
         "params": params.to_dict(),
         "gains": gains.as_array(),
         "reference": repr(ref),
+        **_growth_info(rate, t_final),
+        "divergence_bound": bound,
     }
     return Response(
         t,
@@ -375,6 +576,10 @@ def _continuous(
         col["cart_velocity"],
         xd,
         info,
+        None,
+        diverged_at is not None,
+        unstable,
+        diverged_at,
     )
 
 
@@ -393,6 +598,7 @@ def _sampled(
     model: ModalModel | None,
     plant: HeldPlant | None = None,
     shear_filter: Any = None,
+    raise_: bool = True,
 ) -> Response:
     n_sub0 = max(1, int(round(T / (dt or T / 8))))
     _check_size((t_final / T + 1) * n_sub0, 2 * n_modes + 8)
@@ -409,7 +615,7 @@ def _sampled(
     delta = T / n_sub
     n_samp = int(np.floor(t_final / T + 1e-9))
     tj = np.arange(n_samp + 1) * T
-    xd, xd_t, _ = ref(tj)
+    xd, xd_t, _ = reference_samples(ref, tj)
     c = params.servo_gain
     k, k1, k2 = gains.k, gains.k1, gains.k2
     lim = params.voltage_limit
@@ -419,6 +625,12 @@ def _sampled(
     # V_{j-m-1}, from t_j + f T on V_{j-m} (see shearopt.sampled.sampled_loop)
     tau_c = T if delay else float(params.input_delay)
     m_d, f_d = split_delay(tau_c, T)
+    loop = held_loop_matrices(
+        hp, T, tau_c, np.array([gains.as_array()]), np.array([[*fb, *fa[1:]]])
+    )
+    unstable_a, rate_a = sampled_growth(loop, T)
+    unstable, rate = bool(unstable_a[0]), float(rate_a[0])
+    bound = divergence_bound(params, xd)
     E, G = hp.substeps(delta, n_sub)
     nx = hp.F.shape[0]
     xi = np.zeros(nx)
@@ -438,34 +650,31 @@ def _sampled(
     e_i = (e_T if f_d == 0.0 else e2 @ hp.J @ e1)[:, 1]  # the integral is constant in a period
     pre = np.empty((n_samp, nx))  # state at each sample, before anything changes
     cx, c_int, c_sig = cy[0], cy[1], cy[2]
-    for j in range(n_samp):
-        pre[j] = xi
-        x_j = cx @ xi
-        sig = c_sig @ xi + noise_v[j]
-        seen[j] = sig
-        sf = fb[0] * sig + fb[1] * s1 + fb[2] * s2 - fa[1] * f1 - fa[2] * f2
-        s2, s1, f2, f1 = s1, sig, f1, sf
-        v = xd_t[j] / c - k1 * (x_j - xd[j]) - k2 * (c_int @ xi) - k * sf
-        if lim is not None:
-            v = min(max(v, -lim), lim)
-        cmd[j] = v
-        vn = cmd[j - m_d] if j - m_d >= 0 else 0.0
-        vo = cmd[j - m_d - 1] if j - m_d - 1 >= 0 else 0.0
-        v_new[j], v_old[j] = vn, vo
-        if f_d == 0.0:
-            xi = a_j @ xi + b_j * vn + e_i * (T * (x_j - xd[j]))
-        else:
-            xi = a_j @ xi + b_old_j * vo + b_new_j * vn + e_i * (T * (x_j - xd[j]))
-        if j % 64 == 63 and not np.all(np.abs(xi) < 1e100):
-            raise RuntimeError(
-                f"the sampled loop diverged by t = {tj[j + 1]:.4g} s: it is unstable at "
-                f"T = {T:g} s with these gains (see shearopt.sampled.sampled_loop)"
-            )
-    if not np.all(np.isfinite(xi)) or not np.all(np.abs(xi) < 1e100):
-        raise RuntimeError(
-            f"the sampled loop diverged by t = {t_final:.4g} s: it is unstable at "
-            f"T = {T:g} s with these gains (see shearopt.sampled.sampled_loop)"
-        )
+    c_tip = hp.Cout["tip"]
+    with np.errstate(over="ignore", invalid="ignore"):  # divergence is caught below
+        for j in range(n_samp):
+            pre[j] = xi
+            x_j = cx @ xi
+            if not (abs(x_j) <= bound and abs(c_tip @ xi) <= bound):
+                n_samp = j  # the trace up to t_j, where it left the bound, is kept
+                break
+            sig = c_sig @ xi + noise_v[j]
+            seen[j] = sig
+            sf = fb[0] * sig + fb[1] * s1 + fb[2] * s2 - fa[1] * f1 - fa[2] * f2
+            s2, s1, f2, f1 = s1, sig, f1, sf
+            v = xd_t[j] / c - k1 * (x_j - xd[j]) - k2 * (c_int @ xi) - k * sf
+            if lim is not None:
+                v = min(max(v, -lim), lim)
+            cmd[j] = v
+            vn = cmd[j - m_d] if j - m_d >= 0 else 0.0
+            vo = cmd[j - m_d - 1] if j - m_d - 1 >= 0 else 0.0
+            v_new[j], v_old[j] = vn, vo
+            if f_d == 0.0:
+                xi = a_j @ xi + b_j * vn + e_i * (T * (x_j - xd[j]))
+            else:
+                xi = a_j @ xi + b_old_j * vo + b_new_j * vn + e_i * (T * (x_j - xd[j]))
+    tj, xd = tj[: n_samp + 1], xd[: n_samp + 1]
+    cmd, v_old, v_new, seen, pre = (a[:n_samp] for a in (cmd, v_old, v_new, seen, pre))
     volts = v_new
     # intra-sample outputs, vectorized: xi(t_j + i delta) from the state after the jump
     # (f = 0) or piecewise around the switch at t_j + f T (f > 0)
@@ -499,6 +708,26 @@ def _sampled(
     # the value held on (t_j, t_j + T] is V_j; at t = t_j + T the next one starts
     xd_full = ref(t)[0]
     co = hp.Cout
+    with np.errstate(over="ignore", invalid="ignore"):
+        sig_out = {
+            "x": traj[:, 0],
+            "tip": traj @ co["tip"],
+            "deflection": traj @ co["deflection"],
+            "shear": traj @ co["shear"],
+            "voltage": v_out,
+            "cart_velocity": traj[:, 2],
+        }
+    bad = first_divergence(bound, (sig_out["x"], sig_out["tip"]), list(sig_out.values()))
+    diverged_at = None if bad is None else float(t[bad])
+    samples = {"t": tj[:-1], "shear": seen, "voltage": cmd, "applied": v_new}
+    if diverged_at is not None:
+        what = f"the sampled loop (T = {T:g} s)"
+        if raise_:
+            raise RuntimeError(divergence_message(what, diverged_at, bound, rate, unstable))
+        t, xd_full = t[:bad], xd_full[:bad]
+        sig_out = {n: v[:bad] for n, v in sig_out.items()}
+        keep = samples["t"] < diverged_at
+        samples = {n: v[keep] for n, v in samples.items()}
     info = {
         "mode": "sampled",
         "sample_time": T,
@@ -510,16 +739,21 @@ def _sampled(
         "params": params.to_dict(),
         "gains": gains.as_array(),
         "reference": repr(ref),
+        **_growth_info(rate, t_final),
+        "divergence_bound": bound,
     }
     return Response(
         t,
-        traj[:, 0],
-        traj @ co["tip"],
-        traj @ co["deflection"],
-        traj @ co["shear"],
-        v_out,
-        traj[:, 2],
+        sig_out["x"],
+        sig_out["tip"],
+        sig_out["deflection"],
+        sig_out["shear"],
+        sig_out["voltage"],
+        sig_out["cart_velocity"],
         xd_full,
         info,
-        {"t": tj[:-1], "shear": seen, "voltage": cmd, "applied": v_new},
+        samples,
+        diverged_at is not None,
+        unstable,
+        diverged_at,
     )

@@ -12,6 +12,14 @@ a candidate's responses equal ``simulate`` on it (``tests/test_batched.py``).
 
 The digital shear filter F(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2) acts
 on the sampled sensor signal before the gain k (scipy.signal's convention).
+
+Divergence: the policy of :mod:`shearopt.simulate`, per candidate. A candidate whose
+tip or cart leaves 1e3 (max |r| + l) [m], or turns non-finite, is marked ``diverged``
+with its ``diverged_at`` [s] (inf: did not diverge); its outputs from there on are NaN
+(no value) and its state is reset so that it cannot overflow, which leaves the other
+candidates untouched. ``unstable`` is the eigenvalue test of each candidate's
+one-period map. Screening many candidates expects some to diverge, so the default is
+``on_divergence='flag'`` here ('raise' raises if any candidate diverges).
 """
 
 from __future__ import annotations
@@ -23,7 +31,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..params import ArmParams
-from ..sampled import HeldPlant, held_plant, split_delay
+from ..sampled import HeldPlant, held_loop_matrices, held_plant, split_delay
+from ..simulate import ON_DIVERGENCE, divergence_message, sampled_growth
+from ..simulate import divergence_bound as _bound
 
 __all__ = ["BatchedLoop", "step_metrics"]
 
@@ -96,6 +106,7 @@ class BatchedLoop:
         reference: Array,
         t_final: float,
         filters: Array | None = None,
+        on_divergence: str = "flag",
     ) -> dict[str, Array]:
         """Responses of P candidates.
 
@@ -109,12 +120,20 @@ class BatchedLoop:
             Horizon. [s]
         filters : array (P, 5), optional
             (b0, b1, b2, a1, a2) of the shear filter per candidate (default none).
+        on_divergence : {'flag', 'raise'}
+            A diverging candidate is marked (default), or RuntimeError.
 
         Returns
         -------
         dict with 't' (n_t,), 'tip' and 'x' (P, n_t) [m], 'voltage' (P, n_samples) [V],
-        'diverged' (P,) bool.
+        'diverged' (P,) bool, 'diverged_at' (P,) [s] (inf where not diverged; the
+        outputs of a diverged candidate are NaN from there on), 'unstable' (P,) bool
+        (the one-period map's spectral radius > 1, saturation off) and 'growth_rate'
+        (P,) ln(radius) / T [1/s].
         """
+        from .. import _validate as check
+
+        check.choice("on_divergence", on_divergence, ON_DIVERGENCE)
         hp, T, p = self.hp, self.sample_time, self.params
         g = np.atleast_2d(np.asarray(gains, dtype=float))
         P = g.shape[0]
@@ -144,8 +163,11 @@ class BatchedLoop:
         xx = np.empty((P, n_s, ns))
         volts = np.empty((P, n_s))
         diverged = np.zeros(P, dtype=bool)
+        det_at = np.full(P, np.inf)  # when the check below found a candidate diverged [s]
         cy_si = np.column_stack([cy[2], cy[1]])
         ff = rdot / c  # the feedforward voltage
+        bound = np.array([_bound(p, row) for row in r])  # (P,) [m]
+        unstable, rate = self._growth(g, None if filters is None else flt)
         # a diverging candidate overflows before it is marked; the others are unaffected
         with np.errstate(over="ignore", invalid="ignore"):
             for j in range(n_s):
@@ -191,18 +213,64 @@ class BatchedLoop:
                         tip[:, j, ~fi] = post @ (ct @ self.Eb).T + v_new[:, None] * (self.Gb @ ct)
                         xx[:, j, ~fi] = post @ (cxr @ self.Eb).T + v_new[:, None] * (self.Gb @ cxr)
                     xi = post @ self.e2.T + v_new[:, None] * self.g2
-                if j % 32 == 31:
-                    bad = ~np.all(np.abs(xi) < 1e60, axis=1)
+                if j % 8 == 7 or j == n_s - 1:
+                    b_p = bound[:, None]
+                    bad = ~(
+                        np.all(np.abs(tip[:, j]) <= b_p, axis=1)
+                        & np.all(np.abs(xx[:, j]) <= b_p, axis=1)
+                        & np.all(np.isfinite(xi), axis=1)
+                    )
                     if np.any(bad):
+                        det_at[bad & ~diverged] = (j + 1) * T
                         diverged |= bad
-                        xi[bad] = 0.0  # keep the others finite; these are marked
+                        xi[bad] = 0.0  # keep them finite; they are marked, cut below
         t = (np.arange(n_s)[:, None] * T + T / ns * np.arange(1, ns + 1)[None, :]).ravel()
         t = np.concatenate([[0.0], t])
         z = np.zeros((P, 1))
         tip_all = np.concatenate([z, tip.reshape(P, -1)], axis=1)
         x_all = np.concatenate([z, xx.reshape(P, -1)], axis=1)
-        diverged |= ~np.all(np.isfinite(tip_all), axis=1)
-        return {"t": t, "tip": tip_all, "x": x_all, "voltage": volts, "diverged": diverged}
+        with np.errstate(invalid="ignore"):
+            out_bad = ~(np.abs(tip_all) <= bound[:, None]) | ~(np.abs(x_all) <= bound[:, None])
+        v_bad = ~np.isfinite(volts)
+        # the first bad output, or a non-finite voltage at t_j (applied on (t_j, t_j+T])
+        first = np.where(out_bad.any(axis=1), t[np.argmax(out_bad, axis=1)], np.inf)
+        first_v = np.where(v_bad.any(axis=1), T * np.argmax(v_bad, axis=1), np.inf)
+        diverged_at = np.minimum(np.minimum(first, first_v), det_at)
+        diverged = np.isfinite(diverged_at)
+        if np.any(diverged):
+            if on_divergence == "raise":
+                i = int(np.argmin(diverged_at))
+                what = f"candidate {i} of {P} (gains {g[i].tolist()}) in the batched loop"
+                raise RuntimeError(
+                    divergence_message(what, float(diverged_at[i]), bound[i], rate[i], unstable[i])
+                )
+            cut = t[None, :] >= diverged_at[:, None]
+            tip_all[cut] = np.nan
+            x_all[cut] = np.nan
+            volts[(T * np.arange(n_s))[None, :] >= diverged_at[:, None]] = np.nan
+        return {
+            "t": t,
+            "tip": tip_all,
+            "x": x_all,
+            "voltage": volts,
+            "diverged": diverged,
+            "diverged_at": diverged_at,
+            "unstable": unstable,
+            "growth_rate": rate,
+        }
+
+    def _growth(self, gains: Array, filters: Array | None) -> tuple[Array, Array]:
+        """(unstable, growth rate [1/s]) per candidate, from each distinct (gains, filter)
+        once (a batch often repeats one candidate over many references)."""
+        key = gains if filters is None else np.hstack([gains, filters])
+        uniq, inv = np.unique(key, axis=0, return_inverse=True)
+        flt = None if filters is None else uniq[:, 3:]
+        maps = held_loop_matrices(
+            self.hp, self.sample_time, self.params.input_delay, uniq[:, :3], flt
+        )
+        unstable, rate = sampled_growth(maps, self.sample_time)
+        inv = np.asarray(inv).reshape(-1)
+        return unstable[inv], rate[inv]
 
 
 def step_metrics(t: Array, y: Array, final: float, band: float) -> dict[str, Array]:
