@@ -27,7 +27,10 @@ damping (``kelvin_voigt``); the last two have exact characteristic functions.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
+
+import numpy as np
 
 from . import _validate as check
 
@@ -257,19 +260,42 @@ class Gains:
         return cls(k=0.34, k1=79.2, k2=0.5)
 
     @classmethod
-    def of(cls, value: object) -> Gains:
-        """A Gains from a Gains, a mapping with k, k1, k2, or three numbers (k, k1, k2)."""
+    def of(cls, value: object, name: str = "gains") -> Gains:
+        """A Gains from a Gains, a mapping with k (and optionally k1, k2), or three
+        numbers (k, k1, k2) as a sequence or a 1-D array.
+
+        A string is refused (``"123"`` is not the gains (1, 2, 3)), and so are a
+        mapping with other keys and a sequence of another length; the message names
+        the argument ``name``.
+
+        Examples
+        --------
+        >>> Gains.of([0.85, 79.2, 0.5])
+        Gains(k=0.85, k1=79.2, k2=0.5)
+        """
         if isinstance(value, Gains):
             return value
-        if isinstance(value, dict):
+        units = "(k [V m^2], k1 [V m^-1], k2 [V m^-1 s^-1])"
+        if isinstance(value, Mapping):
+            extra = sorted(map(str, set(value) - {"k", "k1", "k2"}))
+            if extra or "k" not in value:
+                raise check.InputTypeError(
+                    f"{name} as a mapping needs the key 'k' and at most 'k1', 'k2' {units}, "
+                    f"got the keys {sorted(map(str, value))}"
+                )
             return cls(**value)
-        try:
-            k, k1, k2 = (float(v) for v in value)  # type: ignore[attr-defined]
-        except (TypeError, ValueError):
-            raise ValueError(
-                "gains must be a Gains or three numbers (k [V m^2], k1 [V/m], k2 [V/(m s)]), "
-                f"got {value!r}"
-            ) from None
+        if isinstance(value, np.ndarray) and value.ndim == 1:
+            value = list(value)
+        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
+            raise check.InputTypeError(
+                f"{name} must be a Gains, a mapping or three numbers {units}, "
+                f"got {value!r} ({type(value).__name__})"
+            )
+        if len(value) != 3:
+            raise check.InputTypeError(
+                f"{name} must be three numbers {units}, got {len(value)}: {value!r}"
+            )
+        k, k1, k2 = value
         return cls(k, k1, k2)
 
     def as_array(self) -> list[float]:

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
+from .. import _validate as check
 from ..params import ArmParams
 
 __all__ = ["DesignSpec", "DEFAULT_PARAMS"]
@@ -36,7 +35,7 @@ class DesignSpec:
     t_final : float
         Horizon of the simulated move. [s]
     k_bounds, k1_bounds, k2_bounds : (float, float)
-        Search box. [V m^2], [V/m], [V/(m s)]
+        Search box, lo < hi; strings are refused. [V m^2], [V m^-1], [V m^-1 s^-1]
     """
 
     band: float = 0.02
@@ -50,22 +49,18 @@ class DesignSpec:
     k2_bounds: tuple[float, float] = (0.0, 10.0)
 
     def __post_init__(self) -> None:
-        for name in ("band", "tip_overshoot", "cart_overshoot"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and 0 < v < 1):
-                raise ValueError(f"{name} must lie in (0, 1) [-], got {v!r}")
-        if not (np.isfinite(self.voltage_limit) and self.voltage_limit > 0):
-            raise ValueError(f"voltage_limit must be > 0 [V], got {self.voltage_limit!r}")
-        if not (0 < self.rho_max < 1):
-            raise ValueError(f"rho_max must lie in (0, 1) [-], got {self.rho_max!r}")
-        if not (np.isfinite(self.t_final) and self.t_final > 0):
-            raise ValueError(f"t_final must be > 0 [s], got {self.t_final!r}")
-        for name, unit in (("k_bounds", "V m^2"), ("k1_bounds", "V/m"), ("k2_bounds", "V/(m s)")):
-            b = getattr(self, name)
-            try:
-                lo, hi = (float(v) for v in b)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name} must be (lo, hi) [{unit}], got {b!r}") from None
-            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                raise ValueError(f"{name} must be finite with lo < hi [{unit}], got {b!r}")
-            object.__setattr__(self, name, (lo, hi))
+        for name in ("band", "tip_overshoot", "cart_overshoot", "rho_max"):
+            value = check.real(name, getattr(self, name), "-", positive=True, hi=1.0, hi_open=True)
+            object.__setattr__(self, name, value)
+        object.__setattr__(
+            self,
+            "voltage_limit",
+            check.real("voltage_limit", self.voltage_limit, "V", positive=True),
+        )
+        object.__setattr__(self, "t_final", check.real("t_final", self.t_final, "s", positive=True))
+        for name, unit in (
+            ("k_bounds", "V m^2"),
+            ("k1_bounds", "V m^-1"),
+            ("k2_bounds", "V m^-1 s^-1"),
+        ):
+            object.__setattr__(self, name, check.pair(name, getattr(self, name), unit))
