@@ -6,6 +6,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
+
+from . import _validate as check
 
 __all__ = ["step_info", "residual_vibration", "tracking_error"]
 
@@ -27,22 +30,25 @@ def step_info(
     Parameters
     ----------
     t : array
-        Times. [s]
+        Times, 1-D, finite and strictly increasing. [s]
     y : array
-        Signal.
+        Signal, real, the same length as t (NaN or inf samples are kept: a diverged
+        response reads as not settled).
     final : float, optional
         Final value; default the last sample. Give the model's final value (the
         reference's target, or the DC gain) where it is known: with the last sample a
         response that has not settled reads as settled at its own end value.
     settling_threshold : float
-        Relative band. [-]
+        Relative band, in (0, 1). [-]
     rise_limits : (float, float)
-        Fractions of the final value for the rise time. [-]
+        Fractions of the final value for the rise time, 0 <= lo < hi <= 1. [-]
     """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if t.ndim != 1 or t.shape != y.shape or t.size < 2:
-        raise ValueError("step_info needs 1-D t [s] and y of equal length >= 2")
+    t, y = _signal(t, y, "y", min_size=2)
+    final = check.optional_real("final", final, "signal unit")
+    settling_threshold = check.real(
+        "settling_threshold", settling_threshold, "-", positive=True, hi=1.0, hi_open=True
+    )
+    r_lo, r_hi = check.pair("rise_limits", rise_limits, "-", lo=0.0, hi=1.0)
     inf = float(y[-1] if final is None else final)
     nan = float("nan")
     out = dict.fromkeys(
@@ -62,8 +68,8 @@ def step_info(
     if not np.isfinite(inf) or inf == 0:
         return out
     sgn = np.sign(inf)
-    lo = np.nonzero(sgn * (y - rise_limits[0] * inf) >= 0)[0]
-    hi = np.nonzero(sgn * (y - rise_limits[1] * inf) >= 0)[0]
+    lo = np.nonzero(sgn * (y - r_lo * inf) >= 0)[0]
+    hi = np.nonzero(sgn * (y - r_hi * inf) >= 0)[0]
     if lo.size and hi.size:
         out["RiseTime"] = float(t[hi[0]] - t[lo[0]])
         out["SettlingMin"] = float(min(y[hi[0] :].min(), inf))
@@ -89,10 +95,19 @@ def step_info(
     return out
 
 
+def _signal(t: Any, y: Any, name: str, min_size: int = 1) -> tuple[NDArray[Any], NDArray[Any]]:
+    """t [s] (1-D, finite, strictly increasing) and the real signal ``name`` beside it."""
+    t = check.array("t", t, "s", min_size=min_size, increasing=True)
+    y = check.array(name, y, "signal unit", finite=False)
+    if y.shape != t.shape:
+        raise ValueError(f"{name} must have the shape of t {t.shape} [s], got {y.shape}")
+    return t, y
+
+
 def residual_vibration(t: Any, deflection: Any, after: float) -> dict[str, float]:
     """Max and RMS of |w(t, l)| for t >= after. [m]"""
-    t = np.asarray(t, dtype=float)
-    d = np.asarray(deflection, dtype=float)
+    t, d = _signal(t, deflection, "deflection")
+    after = check.real("after", after, "s")
     m = t >= after
     if not np.any(m):
         raise ValueError(f"after={after!r} [s] lies beyond the response")
@@ -101,7 +116,11 @@ def residual_vibration(t: Any, deflection: Any, after: float) -> dict[str, float
 
 def tracking_error(t: Any, y: Any, yd: Any, after: float = 0.0) -> dict[str, float]:
     """RMS and max of y - yd for t >= after. [signal unit]"""
-    t = np.asarray(t, dtype=float)
-    e = np.asarray(y, dtype=float) - np.asarray(yd, dtype=float)
+    t, y = _signal(t, y, "y")
+    _, yd = _signal(t, yd, "yd")
+    after = check.real("after", after, "s")
     m = t >= after
+    if not np.any(m):
+        raise ValueError(f"after={after!r} [s] lies beyond the response")
+    e = y - yd
     return {"rms": float(np.sqrt(np.mean(e[m] ** 2))), "max": float(np.abs(e[m]).max())}
