@@ -7,13 +7,15 @@ ideal servo's cart acceleration also needs xd_tt.
 
 from __future__ import annotations
 
-import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from . import _validate as check
 
 __all__ = [
     "SetPoint",
@@ -41,8 +43,7 @@ class SetPoint:
     value: float = 0.1
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.value):
-            raise ValueError(f"SetPoint value must be finite [m], got {self.value!r}")
+        object.__setattr__(self, "value", check.real("SetPoint value", self.value, "m"))
 
     def __call__(self, t: Any) -> Triple:
         t = np.asarray(t, dtype=float)
@@ -70,12 +71,7 @@ class Circle:
     axis: str = "x"
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.radius) and self.radius > 0):
-            raise ValueError("Circle radius must be finite and > 0 [m]")
-        if not (math.isfinite(self.period) and self.period > 0):
-            raise ValueError("Circle period must be finite and > 0 [s]")
-        if self.axis not in ("x", "y"):
-            raise ValueError("Circle axis must be 'x' or 'y'")
+        _path_checks(self, "Circle")
 
     def __call__(self, t: Any) -> Triple:
         t = np.asarray(t, dtype=float)
@@ -109,12 +105,7 @@ class Astroid:
     axis: str = "x"
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.radius) and self.radius > 0):
-            raise ValueError("Astroid radius must be finite and > 0 [m]")
-        if not (math.isfinite(self.period) and self.period > 0):
-            raise ValueError("Astroid period must be finite and > 0 [s]")
-        if self.axis not in ("x", "y"):
-            raise ValueError("Astroid axis must be 'x' or 'y'")
+        _path_checks(self, "Astroid")
 
     def __call__(self, t: Any) -> Triple:
         t = np.asarray(t, dtype=float)
@@ -135,6 +126,11 @@ class FunctionReference:
     fun: Callable[[NDArray[Any]], Any]
     dfun: Callable[[NDArray[Any]], Any] | None = None
     ddfun: Callable[[NDArray[Any]], Any] | None = None
+
+    def __post_init__(self) -> None:
+        check.function("FunctionReference fun", self.fun)
+        check.function("FunctionReference dfun", self.dfun, optional=True)
+        check.function("FunctionReference ddfun", self.ddfun, optional=True)
 
     def __call__(self, t: Any) -> Triple:
         t = np.asarray(t, dtype=float)
@@ -165,12 +161,14 @@ class SampledReference:
     def __post_init__(self) -> None:
         from scipy.interpolate import CubicSpline
 
-        t = np.asarray(self.t, dtype=float)
-        x = np.asarray(self.x, dtype=float)
-        if t.ndim != 1 or t.shape != x.shape or t.size < 2:
-            raise ValueError("SampledReference needs 1-D t [s] and x [m] of equal length >= 2")
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.diff(t) > 0)):
-            raise ValueError("SampledReference t [s] must be finite and increasing, x [m] finite")
+        t = check.array("SampledReference t", self.t, "s", min_size=2, increasing=True)
+        x = check.array("SampledReference x", self.x, "m")
+        if t.shape != x.shape:
+            raise ValueError(
+                f"SampledReference x [m] must have the shape of t {t.shape} [s], got {x.shape}"
+            )
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "x", x)
         object.__setattr__(self, "_spline", CubicSpline(t, x))
 
     def __call__(self, tt: Any) -> Triple:
@@ -181,18 +179,28 @@ class SampledReference:
         return sp(tc), np.where(inside, sp(tc, 1), 0.0), np.where(inside, sp(tc, 2), 0.0)
 
 
+def _path_checks(ref: Any, kind: str) -> None:
+    """radius > 0 [m], period > 0 [s] and axis 'x' or 'y' of a Circle or an Astroid."""
+    object.__setattr__(ref, "radius", check.real(f"{kind} radius", ref.radius, "m", positive=True))
+    object.__setattr__(ref, "period", check.real(f"{kind} period", ref.period, "s", positive=True))
+    check.choice(f"{kind} axis", ref.axis, ("x", "y"))
+
+
 def as_reference(ref: Any) -> Any:
     """Accept a reference object, a number (set point [m]) or a callable x_d(t)."""
     if isinstance(
         ref, (SetPoint, Circle, Astroid, FunctionReference, SampledReference, DiscreteReference)
     ):
         return ref
-    if isinstance(ref, (int, float)) and not isinstance(ref, bool):
-        return SetPoint(float(ref))
+    if isinstance(ref, np.ndarray) and ref.ndim == 0:
+        ref = ref[()]
+    if isinstance(ref, numbers.Real) and not isinstance(ref, (bool, np.bool_)):
+        return SetPoint(check.real("reference (a set point)", ref, "m"))
     if callable(ref):
         return FunctionReference(ref)
-    raise ValueError(
-        f"unknown reference {ref!r}: use SetPoint, Circle, Astroid, SampledReference, a number [m] or a callable"
+    raise check.InputTypeError(
+        f"unknown reference {ref!r} ({type(ref).__name__}): use SetPoint, Circle, Astroid, "
+        "SampledReference, DiscreteReference, a number [m] or a callable"
     )
 
 
@@ -215,12 +223,10 @@ class DiscreteReference:
     values: NDArray[Any]
 
     def __post_init__(self) -> None:
-        v = np.asarray(self.values, dtype=float)
-        if v.ndim != 1 or v.size < 1 or not np.all(np.isfinite(v)):
-            raise ValueError("DiscreteReference values must be a finite 1-D array [m]")
-        if not (math.isfinite(self.sample_time) and self.sample_time > 0):
-            raise ValueError("DiscreteReference sample_time must be > 0 [s]")
+        v = check.array("DiscreteReference values", self.values, "m")
+        T = check.real("DiscreteReference sample_time", self.sample_time, "s", positive=True)
         object.__setattr__(self, "values", v)
+        object.__setattr__(self, "sample_time", T)
 
     def __call__(self, t: Any) -> Triple:
         t = np.asarray(t, dtype=float)
