@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _validate as check
 from .modes import first_eigenvalue
 from .params import PAPER_LAMBDA1, ArmParams, Gains
 
@@ -86,6 +87,8 @@ def paper_bounds(params: ArmParams, gains: Gains) -> BoundsReport:
     >>> r.computed.holds, r.quoted.holds, round(r.lambda1_ratio, 2)
     (True, True, 30.51)
     """
+    check.instance("params", params, ArmParams)
+    gains = Gains.of(gains)
     lam = first_eigenvalue(params)
     return BoundsReport(
         _check(params, gains, lam), _check(params, gains, PAPER_LAMBDA1), lam / PAPER_LAMBDA1
@@ -105,9 +108,22 @@ def bounds_hold(
     lambda1 : float, optional
         First eigenvalue; default computed. [rad^2 s^-2]
     """
-    lam = first_eigenvalue(params) if lambda1 is None else lambda1
+    check.instance("params", params, ArmParams)
+    lam = (
+        first_eigenvalue(params)
+        if lambda1 is None
+        else check.real("lambda1", lambda1, "rad^2 s^-2", positive=True)
+    )
     c, length, alpha = params.servo_gain, params.length, params.alpha
-    k, k1, k2 = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (k, k1, k2)))
+    units = {"k": "V m^2", "k1": "V m^-1", "k2": "V m^-1 s^-1"}
+    arrays = [
+        check.array(n, a, units[n], ndim=None, min_size=0) for n, a in zip(units, (k, k1, k2))
+    ]
+    try:
+        k, k1, k2 = np.broadcast_arrays(*arrays)
+    except ValueError:
+        shapes = ", ".join(f"{n} {a.shape}" for n, a in zip(units, arrays))
+        raise ValueError(f"k, k1 and k2 must broadcast together, got {shapes}") from None
     with np.errstate(divide="ignore"):
         k1_max = np.where(k > 0, alpha / (np.where(k > 0, k, 1.0) * length * c * c), np.inf)
     return np.asarray(

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _validate as check
 from .exact import exact_spectrum
 from .model import ModalModel
 from .params import ArmParams, Gains
@@ -60,6 +61,15 @@ def modal_convergence(
     """Errors of the n_eig lowest oscillatory eigenvalues for N in ns, plain series and
     residual form, with the order fitted over the N whose error is above ``floor``
     (round-off). [-]"""
+    check.instance("params", params, ArmParams)
+    gains = Gains.of(gains)
+    if isinstance(ns, (str, bytes)) or not isinstance(ns, (list, tuple, np.ndarray)):
+        raise check.InputTypeError(f"ns must be a sequence of mode counts [-], got {ns!r}")
+    ns = [check.integer(f"ns[{i}]", n, lo=1, hi=2048) for i, n in enumerate(ns)]
+    if len(ns) < 2:
+        raise ValueError(f"ns needs at least two mode counts to fit an order [-], got {ns!r}")
+    n_eig = check.integer("n_eig", n_eig, lo=1, hi=1000)
+    floor = check.real("floor", floor, "-", lo=0.0)
     need = 1.3 * float(np.sqrt(params.alpha)) * ((n_eig + 0.5) * np.pi / params.length) ** 2
     ex = exact_spectrum(params, gains, omega_max=max(need, 500.0)).oscillatory(n_eig)
     ep: list[Any] = []

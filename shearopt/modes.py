@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _validate as check
 from .params import ArmParams
 
 __all__ = [
@@ -70,8 +71,6 @@ def cantilever_roots(n_modes: int, payload_ratio: float = 0.0) -> FloatArray:
     >>> np.round(cantilever_roots(3), 8)
     array([1.87510407, 4.69409113, 7.85475744])
     """
-    from . import _validate as check
-
     n_modes = check.integer("n_modes", n_modes, lo=1, hi=1_000_000)
     payload_ratio = check.real("payload_ratio", payload_ratio, "-", lo=0.0)
     return _roots(int(n_modes), float(payload_ratio)).copy()
@@ -112,6 +111,7 @@ def first_eigenvalue(params: ArmParams) -> float:
     >>> round(first_eigenvalue(ArmParams.paper()), 3)
     7527.115
     """
+    check.instance("params", params, ArmParams)
     b = cantilever_roots(1, params.payload_ratio)[0] / params.length
     return float(params.alpha * b**4)
 
@@ -234,7 +234,11 @@ def static_deflection(params: ArmParams, r: ArrayLike, derivative: int = 0) -> F
     So w_s'''(0) = l (1 + mu) / alpha and w_s''(0) = -(l^2/2 + m l) / alpha.
     [m^(1 - derivative) per m s^-2]
     """
-    r = np.asarray(r, dtype=float)
+    check.instance("params", params, ArmParams)
+    r = check.array("r", r, "m", ndim=None)
+    if np.any(r < 0) or np.any(r > params.length * (1 + 1e-12)):
+        raise ValueError(f"r must lie in [0, length={params.length}] [m]")
+    derivative = check.integer("derivative", derivative, lo=0, hi=3)
     a, length, m = params.alpha, params.length, params.payload_ratio * params.length
     if derivative == 0:
         out = -(r**4 / 24 - length * r**3 / 6 + length**2 * r**2 / 4) - m * (
@@ -283,9 +287,10 @@ def cantilever_modes(
     >>> np.round(ms.beta * 0.6, 6)
     array([1.875104, 4.694091, 7.854757])
     """
-    if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 1:
-        raise ValueError(f"n_modes must be an integer >= 1 [-], got {n_modes!r}")
-    n_modes = int(n_modes)
+    check.instance("params", params, ArmParams)
+    n_modes = check.integer("n_modes", n_modes, lo=1, hi=1_000_000)
+    residual = check.boolean("residual", residual)
+    tail_modes = check.integer("tail_modes", tail_modes, lo=1, hi=1_000_000)
     length, alpha, mu = params.length, params.alpha, params.payload_ratio
     if residual:
         beta, omega, gamma, sigma, scale = _build(length, alpha, mu, n_modes + tail_modes)

@@ -35,6 +35,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from . import _validate as check
 from .model import ModalModel
 from .params import ArmParams, Gains
 
@@ -230,6 +231,13 @@ def split_delay(tau: float, T: float) -> tuple[int, float]:
     return m, float(f)
 
 
+def _sample_time(params: ArmParams, sample_time: Any) -> float:
+    """T > 0 [s]: ``sample_time``, or the params' when None."""
+    if sample_time is None:
+        return float(params.sample_time)
+    return check.real("sample_time", sample_time, "s", positive=True)
+
+
 def sampled_loop(
     params: ArmParams,
     sample_time: float | None = None,
@@ -264,10 +272,15 @@ def sampled_loop(
     plant : HeldPlant, optional
         Close the loop around this plant instead (e.g. ``shearopt.fem.fem_held_plant``).
     """
-    T = params.sample_time if sample_time is None else sample_time
-    if isinstance(T, bool) or not np.isfinite(T) or T <= 0:
-        raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
-    T = float(T)
+    check.instance("params", params, ArmParams)
+    T = _sample_time(params, sample_time)
+    n_modes = check.integer("n_modes", n_modes, lo=1, hi=2048)
+    residual = check.boolean("residual", residual)
+    delay = check.boolean("delay", delay)
+    if model is not None:
+        check.instance("model", model, ModalModel)
+    if plant is not None:
+        check.instance("plant", plant, HeldPlant)
     if model is None and plant is None:
         # the same loop is asked for again and again (a scan, then its radius; one N in
         # several studies): built once per process, its arrays read-only
@@ -412,10 +425,16 @@ def scan_shear_gain(
         of the result then hold these check points. ``"grid"``: rho on ``n_grid``
         points, Brent per sign change (misses intervals narrower than the grid).
     """
-    if not (np.isfinite(k_max) and k_max > 0):
-        raise ValueError(f"k_max must be finite and > 0 [V m^2], got {k_max!r}")
-    if method not in ("locus", "grid"):
-        raise ValueError(f"method must be 'locus' or 'grid' [-], got {method!r}")
+    check.instance("params", params, ArmParams)
+    k1 = check.real("k1", k1, "V m^-1")
+    k2 = check.real("k2", k2, "V m^-1 s^-1")
+    k_max = check.real("k_max", k_max, "V m^2", positive=True)
+    n_grid = check.integer("n_grid", n_grid, lo=2, hi=10**6)
+    method = check.choice("method", method, ("locus", "grid"))
+    if loop is not None:
+        check.instance("loop", loop, SampledLoop)
+    else:  # sampled_loop checks sample_time, n_modes, residual and delay
+        sample_time = _sample_time(params, sample_time)
     lp = loop or sampled_loop(params, sample_time, n_modes, residual=residual, delay=delay)
     m0, mg = lp.affine()
     a0 = m0 + k1 * mg[1] + k2 * mg[2]
@@ -619,11 +638,12 @@ def critical_damping(
     zeta_max), checked at zeta_max / 2 against a direct build (1e-12 relative), and
     interpolated at each step; a failed check builds each step directly."""
 
-    if not (np.isfinite(zeta_max) and 0.0 < zeta_max < 1.0):
-        raise ValueError(f"zeta_max must be in (0, 1) [-], got {zeta_max!r}")
-    if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be finite and > 0 [-], got {tol!r}")
-    T = params.sample_time if sample_time is None else sample_time
+    check.instance("params", params, ArmParams)
+    gains = Gains.of(gains)
+    zeta_max = check.real("zeta_max", zeta_max, "-", positive=True, hi=1.0, hi_open=True)
+    tol = check.real("tol", tol, "-", positive=True)
+    T = _sample_time(params, sample_time)
+    n_modes = check.integer("n_modes", n_modes, lo=1, hi=2048)
     plant_at = _damping_family(params, n_modes, zeta_max)
 
     def stable(z: float) -> bool:

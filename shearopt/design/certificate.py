@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _validate as check
+
 __all__ = ["certify"]
 
 
@@ -28,9 +30,11 @@ def certify(a_cl: NDArray[Any], rho: float, method: str = "auto") -> dict[str, A
     the second. Either way the verification is the same."""
     import scipy.linalg
 
-    if method not in ("auto", "lyapunov", "lmi"):
-        raise ValueError(f"method must be 'auto', 'lyapunov' or 'lmi', got {method!r}")
-    a = np.asarray(a_cl, dtype=float)
+    check.choice("method", method, ("auto", "lyapunov", "lmi"))
+    rho = check.real("rho", rho, "-", positive=True)
+    a = check.array("a_cl", a_cl, "-", ndim=2, finite=False)
+    if a.shape[0] != a.shape[1]:
+        raise ValueError(f"a_cl must be a square matrix [-], got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         return {"certified": False, "reason": "non-finite closed-loop matrix", "rho": rho}
     ab, _ = scipy.linalg.matrix_balance(a, permute=False, separate=True)

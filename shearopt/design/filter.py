@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _validate as check
 from ..params import Gains
 from ..sampled import SampledLoop
 
@@ -41,10 +42,12 @@ class ShearFilter:
     a: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        b = tuple(float(v) for v in self.b)
-        a = tuple(float(v) for v in self.a)
-        if len(b) != 3 or len(a) != 3 or not all(math.isfinite(v) for v in b + a):
-            raise ValueError("ShearFilter: b and a must be three finite numbers each [-]")
+        b = tuple(float(v) for v in check.array("ShearFilter b", self.b, "-"))
+        a = tuple(float(v) for v in check.array("ShearFilter a", self.a, "-"))
+        if len(b) != 3 or len(a) != 3:
+            raise ValueError(
+                f"ShearFilter b and a must be three numbers each [-], got {len(b)} and {len(a)}"
+            )
         if a[0] != 1.0:
             raise ValueError(f"ShearFilter: a[0] must be 1 [-], got {a[0]!r}")
         # Jury's test for z^2 + a1 z + a2: both roots inside the unit circle iff
@@ -59,6 +62,10 @@ class ShearFilter:
         cls, r_pole: float, th_pole: float, r_zero: float, th_zero: float
     ) -> ShearFilter:
         """Poles r_p e^{+-i th_p}, zeros r_z e^{+-i th_z}, unit gain at z = 1. [-, rad]"""
+        r_pole = check.real("r_pole", r_pole, "-", lo=0.0)
+        th_pole = check.real("th_pole", th_pole, "rad")
+        r_zero = check.real("r_zero", r_zero, "-", lo=0.0)
+        th_zero = check.real("th_zero", th_zero, "rad")
         a = (1.0, -2.0 * r_pole * math.cos(th_pole), r_pole**2)
         bz = (1.0, -2.0 * r_zero * math.cos(th_zero), r_zero**2)
         dc = sum(a) / sum(bz) if abs(sum(bz)) > 1e-12 else 1.0

@@ -323,14 +323,28 @@ def optimize_gains(
         When no candidate meets every constraint in every scenario.
     """
     t0 = time.perf_counter()
-    if objective != "tip_settling":
-        raise ValueError(f"objective must be 'tip_settling', got {objective!r}")
+    from .. import _validate as check
+
+    check.choice("objective", objective, ("tip_settling",))
     if spec is not None and constraints is not None:
         raise ValueError("give the constraints once: spec or constraints")
     spec = spec or constraints
-    base = DEFAULT_PARAMS if params is None else params
-    if not isinstance(base, ArmParams):
-        raise ValueError("params must be an ArmParams")
+    if spec is not None:
+        check.instance("spec", spec, DesignSpec)
+    base = DEFAULT_PARAMS if params is None else check.instance("params", params, ArmParams)
+    starts = check.integer("starts", starts, lo=1, hi=1000)
+    grid = check.integer("grid", grid, lo=1, hi=100)
+    iterations = check.integer("iterations", iterations, lo=0, hi=100_000)
+    polish = check.boolean("polish", polish)
+    seed = check.integer("seed", seed, lo=0)
+    if start_gains is not None:
+        start_gains = Gains.of(start_gains, "start_gains")
+    if scenarios is not None and (
+        not isinstance(scenarios, (list, tuple)) or not all(isinstance(s, dict) for s in scenarios)
+    ):
+        raise check.InputTypeError(
+            f"scenarios must be a list of dicts of ArmParams changes, got {scenarios!r}"
+        )
     spec = spec or DesignSpec(voltage_limit=base.voltage_limit or 10.0)
     ref = as_reference(SetPoint(0.1) if reference is None else reference)
     if not isinstance(ref, SetPoint):
@@ -340,8 +354,6 @@ def optimize_gains(
     target = float(ref.value)
     if target == 0:
         raise ValueError("the set point must be a nonzero move [m]")
-    from .. import _validate as check
-
     sample_time = check.real("sample_time", sample_time, "s", lo=0.0, lo_open=True)
     n_modes = check.integer("n_modes", n_modes, lo=1, hi=200)
     if spec.t_final < 5 * sample_time:

@@ -188,11 +188,25 @@ def design_motion(
     from .. import _validate as check
 
     t0 = time.perf_counter()
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    base = DEFAULT_PARAMS if params is None else params
-    if not isinstance(base, ArmParams):
-        raise ValueError("params must be an ArmParams")
+    check.choice("method", method, METHODS)
+    base = DEFAULT_PARAMS if params is None else check.instance("params", params, ArmParams)
+    if spec is not None:
+        check.instance("spec", spec, DesignSpec)
+    if gains is not None:
+        gains = Gains.of(gains)
+    if scenarios is not None:  # a list of dicts of changes or a box {field: (lo, hi)}
+        check.instance("scenarios", scenarios, (list, tuple, dict))
+        if not isinstance(scenarios, dict):
+            for i, s in enumerate(scenarios):
+                check.instance(f"scenarios[{i}]", s, dict)
+    quick = check.boolean("quick", quick)
+    progress = check.boolean("progress", progress)
+    shaper_grid = check.boolean("shaper_grid", shaper_grid)
+    n_random = check.integer("n_random", n_random, lo=0, hi=100_000)
+    n_validation = check.integer("n_validation", n_validation, lo=0, hi=100_000)
+    seed = check.integer("seed", seed, lo=0)
+    fem_elements = check.integer("fem_elements", fem_elements, lo=2, hi=4096)
+    horizon = check.optional_real("horizon", horizon, "s", positive=True)
     T = check.real("sample_time", sample_time, "s", lo=0.0, lo_open=True)
     target = check.real("target", target, "m")
     if target == 0:

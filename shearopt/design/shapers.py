@@ -43,6 +43,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _validate as check
+
 __all__ = ["Shaper", "shaper", "grid_shaper", "residual_vibration", "SHAPERS"]
 
 Array = NDArray[Any]
@@ -74,6 +76,10 @@ class Shaper:
     def reference(self, target: float, sample_time: float, n: int, ramp: float = 0.0) -> Array:
         """Samples r_j (j < n) of the shaped move to ``target``: the shaper convolved with a
         step, or with a ramp of duration ``ramp`` (the velocity-limited move). [m]"""
+        target = check.real("target", target, "m")
+        sample_time = check.real("sample_time", sample_time, "s", positive=True)
+        n = check.integer("n", n, lo=1, hi=10**8)
+        ramp = check.real("ramp", ramp, "s", lo=0.0)
         t = np.arange(n) * sample_time
         out = np.zeros(n)
         for a, ti in zip(self.amplitudes, self.times):
@@ -108,12 +114,9 @@ def residual_vibration(amplitudes: Any, times: Any, omega: Any, zeta: float) -> 
 
 def shaper(name: str, omega: float, zeta: float) -> Shaper:
     """The continuous shaper ``name`` for a mode (omega [rad/s], zeta [-])."""
-    if name not in SHAPERS:
-        raise ValueError(f"shaper must be one of {SHAPERS}, got {name!r}")
-    if not (math.isfinite(omega) and omega > 0):
-        raise ValueError(f"omega must be > 0 [rad/s], got {omega!r}")
-    if not (0 <= zeta < 1):
-        raise ValueError(f"zeta must lie in [0, 1) [-], got {zeta!r}")
+    check.choice("shaper", name, SHAPERS)
+    omega = check.real("omega", omega, "rad s^-1", positive=True)
+    zeta = check.real("zeta", zeta, "-", lo=0.0, hi=1.0, hi_open=True)
     df = math.sqrt(1.0 - zeta * zeta)
     K = math.exp(-zeta * math.pi / df)
     td = 2.0 * math.pi / (omega * df)
@@ -164,8 +167,10 @@ def grid_shaper(
     duration for which the constraints of ``name`` hold exactly (an LP per duration)."""
     from scipy.optimize import linprog
 
-    T = sample_time
-    cont = shaper(name, omega, zeta)
+    cont = shaper(name, omega, zeta)  # checks name, omega and zeta
+    omega, zeta = cont.omega, cont.zeta
+    T = check.real("sample_time", sample_time, "s", positive=True)
+    max_samples = check.integer("max_samples", max_samples, lo=1, hi=100_000)
     wd = omega * math.sqrt(1 - zeta * zeta)
     n_deriv = {"zv": 0, "zvd": 1, "zvdd": 2}.get(name)
     band = _insensitivity_band(cont, V_TOL) if name == "ei" else None

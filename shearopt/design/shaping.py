@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _validate as _check
 from ..params import ArmParams, Gains
 from ..references import DiscreteReference
 from .batched import BatchedLoop, step_metrics
@@ -258,6 +259,17 @@ def _lp_settling(
     return float(grid[hi_i]), best
 
 
+def _scenarios(name: str, value: Any) -> list[dict[str, Any]] | None:
+    """None, or a list of dicts of ArmParams changes (the fields are checked when used)."""
+    if value is None:
+        return None
+    if not isinstance(value, (list, tuple)) or not all(isinstance(s, dict) for s in value):
+        raise _check.InputTypeError(
+            f"{name} must be a list of dicts of ArmParams changes, got {value!r}"
+        )
+    return list(value)
+
+
 def shape_reference(
     params: ArmParams,
     gains: Gains,
@@ -309,12 +321,23 @@ def shape_reference(
     (the worst true settling over the check set, inf when a bound breaks) and 'rounds'.
     The reference returned is the round's with the best worst checked settling.
     """
-    spec = spec or DesignSpec()
-    T = float(sample_time)
-    if not (np.isfinite(horizon) and horizon > 10 * T):
+    _check.instance("params", params, ArmParams)
+    gains = Gains.of(gains)
+    spec = DesignSpec() if spec is None else _check.instance("spec", spec, DesignSpec)
+    T = _check.real("sample_time", sample_time, "s", positive=True)
+    n_modes = _check.integer("n_modes", n_modes, lo=1, hi=2048)
+    horizon = _check.real("horizon", horizon, "s")
+    if not horizon > 10 * T:
         raise ValueError(f"horizon must be > 10 sampling periods [s], got {horizon!r}")
-    if target == 0 or not np.isfinite(target):
+    target = _check.real("target", target, "m")
+    if target == 0:
         raise ValueError(f"target must be a finite nonzero move [m], got {target!r}")
+    scenarios = _scenarios("scenarios", scenarios)
+    check = _scenarios("check", check)
+    if shear_filter is not None:
+        _check.instance("shear_filter", shear_filter, ShearFilter)
+    rounds = _check.integer("rounds", rounds, lo=1, hi=1000)
+    per_round = _check.integer("per_round", per_round, lo=1, hi=10_000)
     n = int(round(horizon / T))
     design = [dict(s) for s in (scenarios or [{}])]
     checks = [dict(s) for s in (check or [])]

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _validate as check
 from ..params import ArmParams, Gains
 
 __all__ = ["Loop", "characteristic_function", "sensor_response", "eigenfunction", "F_scaled"]
@@ -76,6 +77,7 @@ class Loop:
 
     @classmethod
     def of(cls, params: ArmParams, gains: Gains) -> Loop:
+        check.instance("params", params, ArmParams)
         if params.damping_ratio > 0:
             raise ValueError(
                 "damping_ratio must be 0 [-] for the exact characteristic function (modal "
@@ -427,6 +429,7 @@ def characteristic_function(
     True
     """
     loop = Loop.of(params, gains)
+    s = check.array("s", s, "s^-1", ndim=None, min_size=0, complex_ok=True)
     g, m = F_scaled(loop, np.asarray(s, dtype=complex))
     with np.errstate(over="ignore"):
         return np.asarray(g * np.exp(m))
@@ -470,7 +473,7 @@ def eigenfunction(params: ArmParams, gains: Gains, s: complex) -> tuple[complex,
     Uses the Krylov form (accurate for |beta l| up to ~ 20). [m, m^(1-j)]
     """
     loop = Loop.of(params, gains)
-    s_arr = np.array([complex(s)])
+    s_arr = np.array([complex(check.array("s", s, "s^-1", ndim=0, complex_ok=True))])
     m = _krylov_matrix(loop, s_arr)[0]
     _, _, vh = np.linalg.svd(m)
     coef = np.conj(vh[-1])
