@@ -307,3 +307,42 @@ def test_zeta_min_undecided_when_a_less_damped_mode_is_unresolved():
     osc = lam[(lam.imag > 1e-6) & (np.abs(lam) < 2000.0)]
     assert high["reason"] == 0
     assert high["zeta_min"] == pytest.approx(float(np.min(-osc.real / np.abs(osc))), abs=1e-3)
+
+
+_SCREEN_CASES = {
+    "ideal": ArmParams.paper(),
+    "ideal, gauges": ArmParams.paper().replace(sensor="gauges"),
+    "ideal, payload": ArmParams.paper().replace(payload_ratio=0.5),
+    "strain": ArmParams.paper().replace(controller="strain"),
+    "lag": ArmParams.paper().replace(motor_lag=0.002),
+    "lag, viscous": ArmParams.paper().replace(motor_lag=0.002, viscous_damping=5.0),
+    "Kelvin-Voigt": ArmParams.paper().replace(kelvin_voigt=1e-4),
+    "torque, shear rate": ArmParams.paper().replace(
+        motor="torque", motor_lag=0.01, controller="shear_rate"
+    ),
+}
+
+
+@pytest.mark.parametrize(
+    "case",
+    [c if c == "ideal" else pytest.param(c, marks=pytest.mark.slow) for c in _SCREEN_CASES],
+)
+def test_screened_tail_law_gives_the_same_map_as_the_full_law(case, monkeypatch):
+    """The map reads the full tail law only where a sparse screen of the chain says it
+    could decide the decay rate (kernel._screened); oracle: the same chunks with the
+    full law at every gain (the screen switched off), over negative, zero, small and
+    large shear gains."""
+    from shearopt.maps import kernel
+
+    p = _SCREEN_CASES[case]
+    axes = dict(
+        k=np.r_[-1.0, 0.0, np.geomspace(1e-3, 50.0, 10)], k1=[0.0, 79.2, 1e3], k2=[0.0, 5.0]
+    )
+    kw = dict(n_modes=8, executor="serial", progress=False)
+    screened = stability_map(p, **axes, **kw)
+    kernel._SCREEN_CACHE.clear()
+    monkeypatch.setattr(kernel, "_tail_screen", lambda params, ks, n_from: np.full(ks.size, np.nan))
+    full = stability_map(p, **axes, **kw)
+    for name in screened.data_vars:
+        a, b = screened[name].values, full[name].values
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name

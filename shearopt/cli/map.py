@@ -38,11 +38,11 @@ def add(sub: Any) -> None:
     p.add_argument("--serial", action="store_true", help="no worker processes")
     p.add_argument(
         "--kernel",
-        choices=("dense", "structured"),
-        default="dense",
+        choices=("auto", "dense", "structured"),
+        default="auto",
         help="N-mode eigenvalues by dense eigvals, or by Aberth-Ehrlich iterations on the "
         "loop function with continuation over the grid and a dense fallback per point "
-        "(fastest with numba: pip install 'shearopt[fast]')",
+        "(compiled with numba); auto: structured where numba is installed, else dense",
     )
     o.add_output(p, out="shearopt-map", progress=True)
     p.set_defaults(func=run)

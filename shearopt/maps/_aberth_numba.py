@@ -89,10 +89,53 @@ def _compile(numba: Any) -> Any:
     opts = dict(error_model="numpy", fastmath={"contract", "reassoc", "arcp", "nsz"})
     g = globals()
     # helpers inlined into the kernel (a call would pass and reference-count ~15 arrays)
-    for name in ("_rcp", "_newton_cont", "_newton_samp"):
+    for name in ("_rcp", "_contract", "_newton_cont", "_newton_samp"):
         g[name] = numba.njit(inline="always", **opts)(g[name])
     g["_kernel"] = numba.njit(cache=True, **opts)(g["_kernel"])
+    g["_newton_roots"] = numba.njit(cache=True, **opts)(g["_newton_roots"])
     return g["_kernel"]
+
+
+def newton_roots(lp: Any, g: Array, rows: Array, x0: Array, iterations: int, rtol: float) -> Any:
+    """Newton on f = prod_j (x - p_j) D(x) of loop ``lp`` (an ``aberth._Loop``) from each
+    start x0[i] at the gains of point rows[i]: (roots, |last step|, inf where a step was
+    not finite), the semantics of :func:`shearopt.structure.newton_batch` (a root stops
+    once its step is <= rtol |x|), compiled; None without numba."""
+    if numba_kernel() is None:
+        return None
+    x = np.ascontiguousarray(x0, dtype=np.complex128).copy()
+    last = np.full(x.size, np.inf)
+    order = np.argsort(rows, kind="stable")  # one gain contraction per point (sampled)
+    xs = np.ascontiguousarray(x[order])
+    # mypy cannot count *lp.modal (6 arrays)
+    _newton_roots(  # type: ignore[call-arg]
+        lp.kind,
+        np.ascontiguousarray(g, dtype=float),
+        np.ascontiguousarray(rows[order], dtype=np.int64),
+        xs,
+        last,
+        int(iterations),
+        float(rtol),
+        lp.om,
+        lp.b,
+        lp.w,
+        lp.d,
+        lp.rate,
+        lp.drive,
+        lp.tau,
+        lp.c,
+        lp.rpoles,
+        lp.R,
+        lp.b_r,
+        lp.c_r,
+        *lp.modal,
+        np.any(lp.modal[0] != 0, axis=(0, 1)) | np.any(lp.modal[2] != 0, axis=(0, 1)),
+    )
+    out = np.empty_like(x)
+    out[order] = xs
+    lst = np.empty_like(last)
+    lst[order] = last
+    return out, lst
 
 
 # The numba kernels (plain Python until _compile; never called uncompiled). Units as in
@@ -108,6 +151,19 @@ def _rcp(a):
     if a == 0:
         return complex(np.nan, np.nan)
     return 1.0 / a
+
+
+def _contract(k, k1, k2, c_r, sa, sa0, sb, sb0, kc, A, A0, B, B0):
+    # the gains of one point contracted into the sampled loop's coefficients (in place)
+    nr = kc.size
+    for r in range(nr):
+        kc[r] = k1 * c_r[0, r] + k2 * c_r[1, r] + k * c_r[2, r]
+    for j in range(A0.size):
+        A0[j] = k1 * sa0[0, j] + k2 * sa0[1, j] + k * sa0[2, j]
+        B0[j] = k1 * sb0[0, j] + k2 * sb0[1, j] + k * sb0[2, j]
+        for r in range(nr):
+            A[r, j] = k1 * sa[0, j, r] + k2 * sa[1, j, r] + k * sa[2, j, r]
+            B[r, j] = k1 * sb[0, j, r] + k2 * sb[1, j, r] + k * sb[2, j, r]
 
 
 def _newton_cont(x, k, k1, k2, om, b, w, d, rate, drive, tau, c):
@@ -263,14 +319,7 @@ def _kernel(
         k1 = g[pt, 1]
         k2 = g[pt, 2]
         if kind == 1:  # the point's gains contracted into the modal coefficients
-            for r in range(nr):
-                kc[r] = k1 * c_r[0, r] + k2 * c_r[1, r] + k * c_r[2, r]
-            for j in range(m):
-                A0[j] = k1 * sa0[0, j] + k2 * sa0[1, j] + k * sa0[2, j]
-                B0[j] = k1 * sb0[0, j] + k2 * sb0[1, j] + k * sb0[2, j]
-                for r in range(nr):
-                    A[r, j] = k1 * sa[0, j, r] + k2 * sa[1, j, r] + k * sa[2, j, r]
-                    B[r, j] = k1 * sb[0, j, r] + k2 * sb[1, j, r] + k * sb[2, j, r]
+            _contract(k, k1, k2, c_r, sa, sa0, sb, sb0, kc, A, A0, B, B0)
         # start from the nearest ancestor that passed; the seed's dense values if none
         src = prev[pt]
         while src >= 0 and not conv[src]:
@@ -394,3 +443,44 @@ def _kernel(
             z[pt, i] = x[i]
         conv[pt] = ok
         its[pt] = used
+
+
+def _newton_roots(
+    kind, g, rows, x, last, maxit, rtol, om, b, w, d, rate, drive, tau, c, rpoles, R, b_r,
+    c_r, sa, sa0, sb, sb0, trj, dtj, coupled,
+):  # fmt: skip
+    # Newton steps N = f/f' on every start x[i] (in place; rows sorted by point)
+    nr = R.shape[0]
+    m = trj.size
+    u = np.empty(nr, np.complex128)
+    du = np.empty(nr, np.complex128)
+    S = np.empty(2 * m, np.complex128)
+    kc = np.empty(nr)
+    A = np.empty((nr, m))
+    B = np.empty((nr, m))
+    A0 = np.empty(m)
+    B0 = np.empty(m)
+    cur = -1
+    for i in range(x.size):
+        pt = rows[i]
+        k = g[pt, 0]
+        k1 = g[pt, 1]
+        k2 = g[pt, 2]
+        if kind == 1 and pt != cur:
+            _contract(k, k1, k2, c_r, sa, sa0, sb, sb0, kc, A, A0, B, B0)
+            cur = pt
+        xi = x[i]
+        for _ in range(maxit):
+            if kind == 0:
+                N = _newton_cont(xi, k, k1, k2, om, b, w, d, rate, drive, tau, c)
+            else:
+                N = _newton_samp(xi, kc, A, A0, B, B0, trj, dtj, rpoles, R, b_r, coupled, S, u, du)
+            if not (np.isfinite(N.real) and np.isfinite(N.imag)):
+                last[i] = np.inf
+                break
+            xi = xi - N
+            a = abs(N)
+            last[i] = a
+            if a <= rtol * abs(xi):
+                break
+        x[i] = xi

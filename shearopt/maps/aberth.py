@@ -76,7 +76,13 @@ from numpy.typing import NDArray
 from ..structure import ContinuousLoop, SampledLoopFunction
 from .kernel import MapConfig, _eigvals, prepare
 
-__all__ = ["StructuredRoots", "structured_roots", "continuation", "numba_available"]
+__all__ = [
+    "StructuredRoots",
+    "structured_roots",
+    "continuation",
+    "numba_available",
+    "newton_structured",
+]
 
 Array = NDArray[Any]
 
@@ -148,11 +154,12 @@ _EMPTY = np.zeros(0)
 
 
 @lru_cache(maxsize=32)
-def _loop(cfg: MapConfig) -> _Loop | None:
-    """The structured description of cfg's N-mode loop, or None (dense only)."""
+def _loop(cfg: MapConfig, fine: bool = False) -> _Loop | None:
+    """The structured description of cfg's N-mode loop (``fine``: of its 2N-mode check
+    loop), or None (dense only)."""
     pr = prepare(cfg)
-    fn = pr.fn
-    n = pr.m0.shape[0]
+    fn = pr.fn2 if fine else pr.fn
+    n = fn.n_roots if fine else pr.m0.shape[0]
     tr = (
         float(np.trace(pr.m0)),
         np.trace(pr.mg, axis1=-2, axis2=-1),
@@ -212,7 +219,28 @@ def _loop(cfg: MapConfig) -> _Loop | None:
         )
         floor = 1e-9
         kind = 1
+    # (tr, atr: the N-mode loop's trace, for the check of its roots; unused when fine)
     return _Loop(kind, n, floor, fn, tr=tr, atr=atr, **cont, **samp)  # type: ignore[arg-type]
+
+
+def newton_structured(
+    cfg: MapConfig, fine: bool, x0: Array, gains: Array, iterations: int, rtol: float = 1e-14
+) -> tuple[Array, Array] | None:
+    """Newton on the N-mode (``fine``: 2N-mode) loop's f = prod (x - p_j) D from the
+    starts x0 (P, m), row i at gains[i], compiled (numba): (roots, |last step|), the
+    semantics of :func:`shearopt.structure.newton_batch`; None where the loop has no
+    structured form or numba is not installed (the caller uses newton_batch)."""
+    lp = _loop(cfg, fine)
+    if lp is None:
+        return None
+    from ._aberth_numba import newton_roots
+
+    x0 = np.asarray(x0, dtype=complex)
+    rows = np.repeat(np.arange(x0.shape[0], dtype=np.int64), x0.shape[1])
+    out = newton_roots(lp, gains, rows, x0.reshape(-1), iterations, rtol)
+    if out is None:
+        return None
+    return out[0].reshape(x0.shape), out[1].reshape(x0.shape)
 
 
 def _triangular_order(R: Array) -> Array | None:

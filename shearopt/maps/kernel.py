@@ -53,10 +53,35 @@ from ..params import ArmParams, Gains
 from ..sampled import sampled_loop
 from ..structure import ContinuousLoop, SampledLoopFunction, newton_batch
 
-__all__ = ["MapConfig", "compute_chunk", "map_point", "VARIABLES", "REASONS"]
+__all__ = ["MapConfig", "compute_chunk", "map_point", "resolve_kernel", "VARIABLES", "REASONS"]
 
-#: root kernels of MapConfig.kernel
-KERNELS = ("dense", "structured")
+#: root kernels of MapConfig.kernel; "auto" is "structured" where numba is installed
+#: (a core dependency: the compiled Aberth-Ehrlich kernel), else "dense"
+KERNELS = ("auto", "dense", "structured")
+
+
+#: 'auto' takes the structured kernel from this many points of a map on: loading the
+#: compiled kernel from numba's cache costs about 1 s per process (importing numba),
+#: which the kernel's 250-900 us per point saved over dense eigvals (N = 16-32, the
+#: docstring of shearopt.maps.grid._estimate) pays back at a few thousand points
+AUTO_MIN_POINTS = 2000
+
+
+def resolve_kernel(kernel: str, n_points: int | None = None) -> str:
+    """The root kernel ``kernel`` names. 'auto' -> 'structured' where numba is installed
+    (a core dependency; 3-8x the dense floor end to end, ``benchmarks/bench_maps.py``)
+    and the map has at least AUTO_MIN_POINTS points (``n_points``; None: any size),
+    else 'dense' (the numpy backend of the structured kernel is slower than dense
+    eigvals). The rule depends only on the map, so a resumed store resolves it the
+    same way."""
+    if kernel != "auto":
+        return kernel
+    if n_points is not None and n_points < AUTO_MIN_POINTS:
+        return "dense"
+    import importlib.util
+
+    return "structured" if importlib.util.find_spec("numba") is not None else "dense"
+
 
 #: Absolute decay-rate tolerance of ``stable``. [s^-1]
 TOLERANCE = 1e-9
@@ -104,6 +129,7 @@ class MapConfig:
             raise ValueError(
                 f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {self.kernel!r}"
             )
+        object.__setattr__(self, "kernel", resolve_kernel(self.kernel))
 
     @property
     def n_check(self) -> int:
@@ -171,10 +197,9 @@ def _tails(params: ArmParams, ks: NDArray[Any], n_from: int, rate: NDArray[Any])
     cannot decide the decay rate, assuming it varies monotonically across one bin.
     Every other point gets its own exact evaluation."""
     ks = np.asarray(ks, dtype=float)
-    uniq = np.unique(ks)
+    uniq, inv = np.unique(ks, return_inverse=True)
     if uniq.size <= 2 * TAIL_BINS:
-        vals = dict(zip(uniq.tolist(), _tail_sup_many(params, uniq, n_from).tolist()))
-        return np.array([vals[float(k)] for k in ks])
+        return _screened(params, uniq, n_from, inv, rate)
     out = np.full(ks.size, np.nan)
     with np.errstate(divide="ignore"):
         lk = np.log10(np.abs(ks))
@@ -199,6 +224,61 @@ def _tails(params: ArmParams, ks: NDArray[Any], n_from: int, rate: NDArray[Any])
     if rest.size:
         out[rest] = _tail_sup_many(params, ks[rest], n_from)
     return out
+
+
+#: the screen skips the full tail law of a gain only where its estimate lies below
+#: every point's rate by more than this share of |rate| (and 1e-3 1/s)
+SCREEN_MARGIN = 0.5
+
+
+def _screened(
+    params: ArmParams, uniq: NDArray[Any], n_from: int, inv: NDArray[Any], rate: NDArray[Any]
+) -> NDArray[Any]:
+    """The tail at each point (gain uniq[inv[j]]): the full law where it could decide
+    the point's decay rate, else the screen's estimate (read from 36 of the chain's
+    500 indices: :func:`~shearopt.spectrum.asymptotics.tail_sups` with ``screen``).
+    A gain's full law is skipped only when the estimate lies below every one of its
+    points' rates by SCREEN_MARGIN |rate| and 1e-3 1/s; a point without a resolved
+    rate always gets it. Where the estimate is below the rate, decay_rate = -rate and
+    the reason are what the full law gives, so the map's variables are the same as
+    with the full law at every point (``tests/test_maps.py`` compares, over every
+    drive, sensor and damping model) unless the chain between the screened indices
+    rises by more than that margin above all of them."""
+    thr = np.where(
+        np.isfinite(rate), rate - np.maximum(SCREEN_MARGIN * np.abs(rate), 1e-3), -np.inf
+    )
+    low = np.full(uniq.size, np.inf)
+    np.minimum.at(low, inv, thr)
+    est = _tail_screen(params, uniq, n_from)
+    need = ~(est < low)  # NaN (no screen for this loop) included
+    vals = est.copy()
+    if np.any(need):
+        vals[need] = _tail_sup_many(params, uniq[need], n_from)
+    return vals[inv]  # type: ignore[no-any-return]
+
+
+def _tail_screen(params: ArmParams, ks: NDArray[Any], n_from: int) -> NDArray[Any]:
+    """The screen's estimate of the tail at every k of ``ks`` (NaN where the loop has
+    no batched chain: input delay, modal damping). [s^-1]"""
+    out = np.full(ks.size, np.nan)
+    p = params.replace(voltage_limit=None)
+    if not (p.input_delay == 0 and p.damping_ratio == 0) or ks.size == 0:
+        return out
+    from ..spectrum.asymptotics import tail_sups
+    from ..spectrum.characteristic import Loop
+
+    todo = [j for j, k in enumerate(ks.tolist()) if (p, k, n_from) not in _SCREEN_CACHE]
+    if todo:
+        loop = Loop.of(p, Gains(1.0, 0.0, 0.0))
+        vals = tail_sups(loop, ks[todo], max(3, n_from), screen=True)
+        if len(_SCREEN_CACHE) > 65536:
+            _SCREEN_CACHE.clear()
+        for j, v in zip(todo, vals.tolist()):
+            _SCREEN_CACHE[(p, float(ks[j]), n_from)] = float(v)
+    return np.array([_SCREEN_CACHE[(p, float(k), n_from)] for k in ks.tolist()])
+
+
+_SCREEN_CACHE: dict[tuple[ArmParams, float, int], float] = {}
 
 
 def _tail_sup_many(params: ArmParams, ks: NDArray[Any], n_from: int) -> NDArray[Any]:
@@ -280,17 +360,36 @@ def _rates(v: NDArray[Any], sampled: bool, T: float) -> NDArray[Any]:
         return np.log(np.where(np.abs(v) == 0, 1e-300, v).astype(complex)) / T  # type: ignore[no-any-return]
 
 
+def _newton(
+    cfg: MapConfig, fine: bool, x0: NDArray[Any], g: NDArray[Any], iterations: int
+) -> NDArray[Any]:
+    """Newton on the N-mode (``fine``: 2N-mode) loop from x0, row i at gains g[i]: the
+    compiled steps on f = prod (x - p_j) D where the loop has that form and numba is
+    installed (:func:`shearopt.maps.aberth.newton_structured`, 5-10x faster), else
+    numpy's on D (:func:`shearopt.structure.newton_batch`). The same roots, to the
+    steps' rtol of 1e-14; the two differ only where D has a pole of zero residue (a
+    decoupled mode, k = 0): f's Newton stays on it, D's leaves it (:func:`_decoupled`
+    restores it)."""
+    from .aberth import newton_structured  # aberth imports this module (prepare)
+
+    out = newton_structured(cfg, fine, x0, g, iterations)
+    if out is None:
+        pr = prepare(cfg)
+        out = newton_batch(pr.fn2 if fine else pr.fn, x0, g, iterations=iterations)
+    return out[0]
+
+
 def _polish_and_drift(
-    pr: _Prepared, g: NDArray[Any], v: NDArray[Any], trivial: NDArray[Any]
+    cfg: MapConfig, pr: _Prepared, g: NDArray[Any], v: NDArray[Any], trivial: NDArray[Any]
 ) -> tuple[NDArray[Any], NDArray[Any]]:
     """Newton on D_N from the N-mode roots (kept where it moves them by more than 1e-3),
     then on D_2N from there: (polished roots, |2N value - N value|, inf where Newton
     failed). Roots of one row belong to the point of that row of g."""
-    v1, _ = newton_batch(pr.fn, v, g, iterations=8)
+    v1 = _newton(cfg, False, v, g, 8)
     moved = np.abs(v1 - v) > 1e-3 * np.maximum(np.abs(v), pr.omega1 * 1e-6)
     failed = moved | ~np.isfinite(v1)
     v1 = np.where(failed | trivial, v, v1)
-    v2, _ = newton_batch(pr.fn2, v1, g, iterations=10)
+    v2 = _newton(cfg, True, v1, g, 10)
     drift = np.where(np.isfinite(v2), np.abs(v2 - v1), np.inf)
     return _decoupled(pr, v1, drift, failed & ~trivial)
 
@@ -393,7 +492,7 @@ def _check_roots(
     checked = np.zeros(v.shape, dtype=bool)
     while np.any(todo):
         r, c = np.nonzero(todo)
-        pv, dr = _polish_and_drift(pr, g[r], v[r, c][:, None], trivial[r, c][:, None])
+        pv, dr = _polish_and_drift(cfg, pr, g[r], v[r, c][:, None], trivial[r, c][:, None])
         v1[r, c], drift[r, c] = pv[:, 0], dr[:, 0]
         checked |= todo
         if full:

@@ -489,12 +489,27 @@ def _tail_indices(n_from: int, n_max: float) -> NDArray[Any]:
     return np.concatenate([n_dense, n_geo])
 
 
-def tail_sups(loop: Loop, ks: Any, n_from: int = 8, n_max: float = 3000.0) -> NDArray[Any]:
+def _screen_indices(n_from: int, n_max: float) -> NDArray[Any]:
+    """A sparse subset of the chain: 20 consecutive from n_from, then 16 geometric."""
+    n_dense = np.arange(n_from, n_from + 20, dtype=float)
+    n_geo = np.unique(np.round(np.geomspace(n_from + 20, max(n_max, n_from + 400), 16)))
+    return np.concatenate([n_dense, n_geo])
+
+
+def tail_sups(
+    loop: Loop, ks: Any, n_from: int = 8, n_max: float = 3000.0, screen: bool = False
+) -> NDArray[Any]:
     """``tail_law(loop with shear gain k, n_from).sup_beyond`` for every k in ``ks``
     [V m^2], the chains computed in batches of gains (what maps over many shear
-    gains need). [s^-1]"""
+    gains need). [s^-1]
+
+    ``screen=True``: the same law read from 36 of the chain's 500 indices
+    (:func:`_screen_indices`), 14x cheaper: a lower estimate of sup_beyond (a sup over
+    fewer values, then the same form rules), which a map uses only to skip the full
+    law where even a value far above the estimate could not decide the decay rate
+    (:func:`shearopt.maps.kernel._tails`)."""
     ks = np.atleast_1d(np.asarray(ks, dtype=float))
-    n_all = _tail_indices(n_from, n_max)
+    n_all = (_screen_indices if screen else _tail_indices)(n_from, n_max)
     out = np.empty(ks.size)
     per = max(1, 16384 // n_all.size)
     for j0 in range(0, ks.size, per):
