@@ -1,7 +1,24 @@
-"""Map throughput: stability_map against the LAPACK floor and a python-control loop,
-and a dask LocalCluster with 2 workers against 1 worker.
+"""Map throughput end to end: ``stability_map`` (each kernel) against the dense floor on
+the same points, side by side in one run, and a dask LocalCluster with 2 workers
+against 1.
 
-    python benchmarks/bench_maps.py [--points 100000] [--no-dask]
+    python benchmarks/bench_maps.py [--modes 12 32] [--side 100] [--sampled] [--no-dask]
+
+Per N, on a side x side grid (k, k1; k2 = 0.5; 10^4 points by default), serial, one
+BLAS thread:
+
+* the map, end to end: the N-mode roots, the 2N resolution check, the PDE's tail law
+  (its caches emptied before every run, so each run pays for it as a user's first map
+  over those gains does) and the verdict, with ``kernel`` 'auto' (the default),
+  'dense' and 'structured'; the models are built once before timing (as in a session);
+* the dense floor: ``np.linalg.eigvals`` alone on a prebuilt stack of the same points'
+  closed-loop matrices (no check, no verdict): what a user's own loop over
+  ``numpy.linalg.eigvals`` would cost at the least;
+* python-control: ``control.ss(A, B, C, D).poles()`` per point on prebuilt A (500
+  points, rate extrapolated), if python-control is installed (``pip install
+  'shearopt[bench]'``; the script says when it skips it).
+
+Ratios are rates over the floor's rate (> 1: faster than the floor).
 """
 
 from __future__ import annotations
@@ -12,68 +29,94 @@ import time
 
 import numpy as np
 from _timing import best, control_poles_rate
+from threadpoolctl import threadpool_limits
 
 from shearopt import ArmParams
 from shearopt.maps import stability_map
-from shearopt.model import ModalModel
+from shearopt.maps.kernel import MapConfig, prepare
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--points", type=int, default=100_000)
-    ap.add_argument("--no-dask", action="store_true")
-    ns = ap.parse_args(argv)
-    p = ArmParams.paper()
-    n_modes = 12
-    k = np.linspace(0.01, 5, 100)
-    k1 = np.linspace(10, 300, 40)
+def _clear_tail_caches() -> None:
+    from shearopt.maps import kernel
+
+    kernel._TAIL_CACHE.clear()
+    kernel._SCREEN_CACHE.clear()
+    kernel._tail_sup.cache_clear()
+
+
+def _floor_stack(cfg: MapConfig, g: np.ndarray) -> np.ndarray:
+    pr = prepare(cfg)
+    n = pr.m0.shape[0]
+    flat = g @ pr.mg.reshape(3, n * n) + pr.m0.reshape(1, n * n)
+    if np.any(pr.mq):
+        flat += (g[:, :, None] * g[:, None, :]).reshape(-1, 9) @ pr.mq.reshape(9, n * n)
+    return flat.reshape(-1, n, n)
+
+
+def end_to_end(n_modes: int, side: int, sampled: bool, repeat: int = 3) -> list[tuple[str, float]]:
+    """(name, points/s) rows for one N."""
+    p = ArmParams.paper().replace(damping_ratio=0.01) if sampled else ArmParams.paper()
+    T = 0.008 if sampled else None
+    k = np.linspace(0.01, 5.0 if not sampled else 1.2, side)
+    k1 = np.linspace(10.0, 300.0, side)
     k2 = np.array([0.5])
     npts = k.size * k1.size
-    # the model is built once per process (cached); time the sweep itself, best of 3
-    stability_map(p, k=k[:2], k1=k1, k2=k2, n_modes=n_modes, executor="serial", progress=False)
-    t_map = best(
-        lambda: stability_map(
-            p, k=k, k1=k1, k2=k2, n_modes=n_modes, executor="serial", progress=False
+    kw = dict(n_modes=n_modes, sample_time=T, executor="serial", progress=False)
+    rows = []
+    for kern in ("auto", "dense", "structured"):
+        # models built, numba loaded, outside the timing; then the whole map, tails fresh
+        stability_map(p, k=k[:2] + 100.0, k1=k1[:2], k2=k2, kernel="structured", **kw)
+
+        def run(kern: str = kern) -> None:
+            _clear_tail_caches()
+            stability_map(p, k=k, k1=k1, k2=k2, kernel=kern, **kw)
+
+        rows.append((f"stability_map(kernel={kern!r})", npts / best(run, repeat)))
+    g = np.stack(np.meshgrid(k, k1, k2, indexing="ij"), -1).reshape(-1, 3)
+    mats = _floor_stack(MapConfig(p, n_modes, True, T, False), g)
+    rows.append(
+        (
+            "np.linalg.eigvals on the prebuilt stack",
+            npts / best(lambda: np.linalg.eigvals(mats), repeat),
         )
     )
-    # (a) the floor: eigvals alone on a prebuilt stack of the same matrices
-    m0, mg, mq = ModalModel(p, n_modes, residual=True).gain_polynomial()
-    G = np.stack(np.meshgrid(k, k1, k2, indexing="ij"), -1).reshape(-1, 3)
-    mats = m0[None] + np.einsum("pi,ijk->pjk", G, mg) + np.einsum("pi,pj,ijkl->pkl", G, G, mq)
-    t_floor = best(lambda: np.linalg.eigvals(mats))
-    rows = [
-        ("stability_map (serial, 1 core)", npts / t_map),
-        ("np.linalg.eigvals on prebuilt stack", npts / t_floor),
-    ]
     try:
-        import control
+        import control  # noqa: F401
 
-        t_ctrl = 1.0 / control_poles_rate(mats, 500)
-        rows.append(("python-control ss(...).poles(), prebuilt A", 1 / t_ctrl))
-        # what a user would otherwise write: build the model at each point, then poles()
-        from shearopt import Gains
-
-        mdl = ModalModel(p, n_modes)
-        t = time.perf_counter()
-        for gk, gk1, gk2 in G[:500]:
-            lin = mdl.linearize(Gains(float(gk), float(gk1), float(gk2)))
-            control.ss(lin.A, lin.B, lin.C, lin.D).poles()
-        rows.append(("linearize + python-control poles() loop", 500 / (time.perf_counter() - t)))
+        rows.append(("python-control ss(...).poles(), prebuilt A", control_poles_rate(mats, 500)))
     except ImportError:
-        t_ctrl = None
-    print(f"N = {n_modes} ({mats.shape[1]} states), {npts} points")
-    for name, rate in rows:
-        print(f"  {name:42s} {rate:10.0f} points/s")
-    print(f"  map / floor = {rows[0][1] / rows[1][1]:.2f}")
-    if t_ctrl is not None:
-        print(f"  map / python-control (prebuilt A) = {rows[0][1] / rows[2][1]:.1f}x")
-        print(f"  map / python-control (per-point model) = {rows[0][1] / rows[3][1]:.1f}x")
+        print("  (python-control not installed: its row skipped; pip install 'shearopt[bench]')")
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--modes", type=int, nargs="*", default=[12, 32])
+    ap.add_argument("--side", type=int, default=100, help="points per axis (k, k1)")
+    ap.add_argument("--sampled", action="store_true", help="the 8 ms ZOH loop (1 % damping)")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--points", type=int, default=100_000, help="points of the dask run")
+    ns = ap.parse_args(argv)
+    loop = "sampled (T = 8 ms, 1 % damping)" if ns.sampled else "continuous"
+    print(f"{loop} loop, paper arm, {ns.side} x {ns.side} points, serial, 1 BLAS thread")
+    with threadpool_limits(1):
+        for n in ns.modes:
+            rows = end_to_end(n, ns.side, ns.sampled, ns.repeat)
+            floor = dict(rows)["np.linalg.eigvals on the prebuilt stack"]
+            print(f"N = {n}")
+            for name, rate in rows:
+                print(f"  {name:44s} {rate:10.0f} points/s  {rate / floor:6.2f}x the floor")
     if not ns.no_dask:
         try:
             from distributed import Client, LocalCluster
         except ImportError:
-            print("dask.distributed not installed; skipped")
+            print(
+                "dask.distributed not installed: the cluster run skipped (pip install 'shearopt[distributed]')"
+            )
             return 0
+        p = ArmParams.paper()
+        k1 = np.linspace(10, 300, 40)
         kk = np.linspace(0.01, 5, int(np.ceil(ns.points / k1.size)))
         res = {}
         for workers in (1, 2):
@@ -84,20 +127,10 @@ def main(argv=None) -> int:
                 Client(cl) as client,
             ):
                 ex = client.get_executor()
-                stability_map(
-                    p, k=kk[:4], k1=k1, k2=k2, n_modes=n_modes, executor=ex, progress=False
-                )
+                kw = dict(k1=k1, k2=[0.5], n_modes=12, executor=ex, progress=False)
+                stability_map(p, k=kk[:4], **kw)
                 t = time.perf_counter()
-                stability_map(
-                    p,
-                    k=kk,
-                    k1=k1,
-                    k2=k2,
-                    n_modes=n_modes,
-                    executor=ex,
-                    progress=False,
-                    chunk_size=4096,
-                )
+                stability_map(p, k=kk, chunk_size=4096, **kw)
                 res[workers] = time.perf_counter() - t
         n = kk.size * k1.size
         print(

@@ -456,9 +456,10 @@ def _check_roots(
     v: NDArray[Any],
     trivial: NDArray[Any],
     full: bool = False,
-) -> tuple[NDArray[Any], NDArray[Any]]:
-    """Polished roots and their 2N drift, computed only for the roots that can decide
-    a map variable; the others keep their N-mode value and drift inf (unresolved).
+) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
+    """Polished roots, their 2N drift and their continuous-time values (:func:`_rates`),
+    computed only for the roots that can decide a map variable; the others keep their
+    N-mode value and drift inf (unresolved).
 
     The variables read the polished value of resolved roots only: the rate is the
     largest real part, the verdict also asks that no unresolved root lies at or above
@@ -474,10 +475,11 @@ def _check_roots(
     T = float(cfg.sample_time) if sampled else 1.0  # type: ignore[arg-type]
     v1 = v.copy()
     drift = np.full(v.shape, np.inf)
+    lam0 = _rates(v, sampled, T)
+    lam = lam0.copy()  # kept up to date root by root (the logarithms cost)
     if full:
         todo = np.ones(v.shape, dtype=bool)
     else:
-        lam0 = _rates(v, sampled, T)
         re0 = np.where(np.isfinite(lam0.real), lam0.real, np.inf)
         mag0 = np.abs(lam0)
         osc0 = _oscillatory(lam0)
@@ -494,12 +496,12 @@ def _check_roots(
         r, c = np.nonzero(todo)
         pv, dr = _polish_and_drift(cfg, pr, g[r], v[r, c][:, None], trivial[r, c][:, None])
         v1[r, c], drift[r, c] = pv[:, 0], dr[:, 0]
+        lam[r, c] = _rates(pv[:, 0], sampled, T)
         checked |= todo
         if full:
             break
         _, res, loose = _resolution(cfg, pr, v1, drift, trivial)
         res &= checked
-        lam = _rates(v1, sampled, T)
         rate = np.where(res, lam.real, -np.inf).max(axis=1, keepdims=True)
         osc = loose & checked & _oscillatory(lam)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -513,7 +515,7 @@ def _check_roots(
             | (osc0 & (re0 >= rv - marg))
         )
         todo = relevant & ~checked
-    return v1, drift
+    return v1, drift, lam
 
 
 def compute_chunk(
@@ -547,9 +549,8 @@ def compute_chunk(
     # structural zeros of the sampled loop (the held velocity, the delay state) are exact
     trivial = np.abs(v) < 1e-10 if sampled else np.zeros(v.shape, dtype=bool)
     T = float(cfg.sample_time) if sampled else 1.0  # type: ignore[arg-type]
-    v1, drift = _check_roots(cfg, pr, g, v, trivial, full_check)
+    v1, drift, lam = _check_roots(cfg, pr, g, v, trivial, full_check)
     _, resolved, loose = _resolution(cfg, pr, v1, drift, trivial)
-    lam = _rates(v1, sampled, T)
     # drift in rate units (sampled: d ln|z| / T = d|z| / (|z| T))
     if sampled:
         with np.errstate(over="ignore", divide="ignore"):
