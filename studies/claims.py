@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from shearopt._atomic import atomic_write_text
 from shearopt.cache import cached_json
 from shearopt.validate import claims, table_rows
 
@@ -34,8 +35,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     lines = ["| # | claim | where | how | verdict | numbers |", "|---|---|---|---|---|---|"]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     out.mkdir(parents=True, exist_ok=True)
-    (out / "claims.md").write_text("\n".join(lines) + "\n")
-    (out / "claims.json").write_text(json.dumps(data, indent=1, default=float))
+    atomic_write_text(out / "claims.md", "\n".join(lines) + "\n")
+    atomic_write_text(out / "claims.json", json.dumps(data, indent=1, default=float))
     print("\n".join(lines))
     return 0
 

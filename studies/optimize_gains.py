@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from shearopt import Gains
+from shearopt._atomic import atomic_write_text
 from shearopt.cache import cached_json
 from shearopt.optimize import (
     DEFAULT_PARAMS,
@@ -73,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     out.mkdir(parents=True, exist_ok=True)
     des = GainDesign.from_json(json.dumps(res["design"]))
-    (out / "design.json").write_text(des.to_json())
+    atomic_write_text(out / "design.json", des.to_json())
     lines = [
         "| scenario | design | N | tip settling [s] | cart settling [s] | tip os [%] | cart os [%] | peak V | rho |",
         "|---|---|---|---|---|---|---|---|---|",
@@ -85,7 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{r['peak_voltage_V']:.2f} | {r['spectral_radius']:.6f} |"
         )
     lines.append(f"\nvelocity-limited minimum move time: {res['velocity_limited_bound_s']:.3f} s")
-    (out / "optimize_gains.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(out / "optimize_gains.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 

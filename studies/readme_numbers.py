@@ -26,6 +26,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from shearopt._atomic import atomic_write_text
+
 BEGIN, END = "<!-- numbers:begin -->", "<!-- numbers:end -->"
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -240,7 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    readme.write_text(f"{head}{BEGIN}\n{block}\n{END}{tail}")
+    atomic_write_text(readme, f"{head}{BEGIN}\n{block}\n{END}{tail}")
     print(block)
     return 0
 

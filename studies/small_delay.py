@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from shearopt import ArmParams, Gains
+from shearopt._atomic import atomic_write_text
 from shearopt.cache import cached_json
 from shearopt.delay import _max_re_with_delay, high_frequency_gain
 from shearopt.plotting import _plt, save
@@ -96,7 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "A loop whose high-frequency loop gain exceeds 1 is destabilised by every small delay "
         "(Logemann, Rebarber and Weiss 1996): its rightmost root moves right as tau_d -> 0.",
     ]
-    (out / "small_delay.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(out / "small_delay.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 
