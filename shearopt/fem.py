@@ -30,6 +30,7 @@ the mesh's own mass-normalised eigenvectors Phi.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,8 +40,18 @@ import scipy.sparse as sp
 import scipy.sparse.linalg
 from numpy.typing import NDArray
 
+from . import _validate as check
+from .divergence import (
+    ON_DIVERGENCE,
+    continuous_growth,
+    divergence_bound,
+    divergence_message,
+    first_divergence,
+)
 from .model import modal_damping
 from .params import ArmParams, Gains
+from .references import SetPoint, reference_samples
+from .resources import check_memory
 
 __all__ = ["FEMModel", "FEMResponse", "fem_held_plant"]
 
@@ -131,9 +142,6 @@ class FEMModel:
     """
 
     def __init__(self, params: ArmParams, n_elements: int = 64) -> None:
-        from . import _validate as check
-        from .resources import check_memory
-
         n_elements = check.integer("n_elements", n_elements, lo=1)
         # dense mass, stiffness and closed-loop matrices of order 2 n_elements + 4, and
         # the eigensolver's complex copies
@@ -470,28 +478,11 @@ class FEMModel:
         linear closed loop (no saturation), on the grid of step ``dt`` [s] up to
         ``t_final`` [s].
 
-        Divergence as in :func:`shearopt.simulate.simulate`: past |x| or |tip| >
+        Divergence as in :mod:`shearopt.divergence`: past |x| or |tip| >
         1e3 (max |x_d| + l) [m] or non-finite, ``on_divergence='raise'`` raises
         RuntimeError and ``'flag'`` returns the response up to there, flagged. The
         memory the run needs is checked against the budget before its arrays are
         allocated."""
-        import numbers
-
-        from . import _validate as check
-        from .references import SetPoint
-        from .resources import check_memory
-
-        # the divergence policy is shearopt.simulate's (one definition; a function-level
-        # import, as for shearopt.sampled below: simulate sits above the plants)
-        from .simulate import (
-            ON_DIVERGENCE,
-            continuous_growth,
-            divergence_bound,
-            divergence_message,
-            first_divergence,
-            reference_samples,
-        )
-
         t_final = check.real("t_final", t_final, "s", lo=0.0, lo_open=True)
         dt = check.real("dt", dt, "s", lo=0.0, lo_open=True)
         if dt > t_final:

@@ -25,6 +25,7 @@ __all__ = [
     "SampledReference",
     "DiscreteReference",
     "as_reference",
+    "reference_samples",
 ]
 
 Triple = tuple[NDArray[Any], NDArray[Any], NDArray[Any]]
@@ -187,21 +188,49 @@ def _path_checks(ref: Any, kind: str) -> None:
 
 
 def as_reference(ref: Any) -> Any:
-    """Accept a reference object, a number (set point [m]) or a callable x_d(t)."""
-    if isinstance(
-        ref, (SetPoint, Circle, Astroid, FunctionReference, SampledReference, DiscreteReference)
-    ):
+    """The reference object of ``ref``: a reference object as it is, any real number
+    (Python or numpy scalar, or a 0-d array) as a :class:`SetPoint` [m], a callable
+    t -> x_d(t) as a :class:`FunctionReference`. Non-finite numbers raise ValueError;
+    strings, bools, complex numbers, None, arrays and other types raise
+    :class:`~shearopt._validate.InputTypeError` (a TypeError and a ValueError); every
+    message names the reference.
+
+    Examples
+    --------
+    >>> as_reference(np.float32(0.25))
+    SetPoint(value=0.25)
+    """
+    if isinstance(ref, _REFERENCES):
         return ref
     if isinstance(ref, np.ndarray) and ref.ndim == 0:
         ref = ref[()]
     if isinstance(ref, numbers.Real) and not isinstance(ref, (bool, np.bool_)):
         return SetPoint(check.real("reference (a set point)", ref, "m"))
+    if isinstance(ref, np.ndarray):
+        raise check.InputTypeError(
+            f"reference must be a number [m], a reference object or a callable, got an array "
+            f"of shape {ref.shape} (use SampledReference(t, x) for samples)"
+        )
     if callable(ref):
         return FunctionReference(ref)
     raise check.InputTypeError(
         f"unknown reference {ref!r} ({type(ref).__name__}): use SetPoint, Circle, Astroid, "
-        "SampledReference, DiscreteReference, a number [m] or a callable"
+        "SampledReference, DiscreteReference, a real number [m] or a callable x_d(t)"
     )
+
+
+def reference_samples(ref: Any, t: NDArray[Any]) -> tuple[NDArray[Any], ...]:
+    """(x_d [m], x_d_t [m/s], x_d_tt [m/s^2]) of a reference object (any callable
+    t -> (x_d, x_d_t, x_d_tt)) on ``t`` [s], checked finite (a callable may return
+    anything)."""
+    out = tuple(np.asarray(v, dtype=float) + np.zeros_like(t) for v in ref(t))
+    for name, v in zip(("x_d", "x_d_t", "x_d_tt"), out, strict=True):
+        if not np.all(np.isfinite(v)):
+            i = int(np.argmax(~np.isfinite(v)))
+            raise ValueError(
+                f"reference: {name} is not finite at t = {t[i]:.4g} s, got {v[i]!r} [SI]"
+            )
+    return out
 
 
 @dataclass(frozen=True)
@@ -234,3 +263,6 @@ class DiscreteReference:
         j = np.clip(np.floor(t / self.sample_time + 1e-9).astype(int), 0, v.size - 1)
         nxt = np.minimum(j + 1, v.size - 1)
         return v[j], (v[nxt] - v[j]) / self.sample_time, np.zeros_like(t)
+
+
+_REFERENCES = (SetPoint, Circle, Astroid, FunctionReference, SampledReference, DiscreteReference)

@@ -12,23 +12,19 @@ The arm starts at rest with the cart at x = 0. With the ideal servo, switching t
 law on at t = 0 sets the cart velocity to c V(0+) at once; the arm receives the
 matching velocity impulse (dq -> dq - gamma c V(0+)).
 
-Divergence (the same policy in :func:`simulate`, :meth:`shearopt.fem.FEMModel.simulate`
-and :meth:`shearopt.design.batched.BatchedLoop.simulate`): a trace *diverges* at the
-first sample where it is non-finite or where |x| or |tip| exceeds the bound
-``BOUND_FACTOR`` (max |x_d| + l) [m] (1e3 times the largest distance the reference
-and the arm span: no stable response of this loop comes near it, and it is reached
-long before float64 overflows). The state is checked as it is stepped, so a diverging
-run stops early. ``on_divergence='raise'`` (the default) raises RuntimeError naming the
-time, the bound and the growth rate; ``'flag'`` returns the result truncated before
-that sample with ``diverged=True`` and ``diverged_at`` [s], so no NaN or inf is ever
+Divergence (the policy of :mod:`shearopt.divergence`, the same in :func:`simulate`,
+:meth:`shearopt.fem.FEMModel.simulate` and
+:meth:`shearopt.design.batched.BatchedLoop.simulate`): a trace *diverges* at the first
+sample where it is non-finite or where |x| or |tip| exceeds the bound ``BOUND_FACTOR``
+(max |x_d| + l) [m]. The state is checked as it is stepped, so a diverging run stops
+early. ``on_divergence='raise'`` (the default) raises RuntimeError naming the time,
+the bound and the growth rate; ``'flag'`` returns the result truncated before that
+sample with ``diverged=True`` and ``diverged_at`` [s], so no NaN or inf is ever
 returned. Independently, ``unstable`` says whether the linear loop (saturation off)
-has a growing mode: spectral abscissa > ``STABILITY_TOL`` max(1, max |lambda|) [1/s]
-(the continuous loop; the relative tolerance is far above eig's backward error,
-~1e-16 ||A||; at the paper's 16-mode spectral scale, 2.4e5 1/s, a rate below it,
-2.4e-4 1/s, takes more than an hour to grow by e) or spectral radius > 1 + ``STABILITY_TOL``
-(the sampled loop, the recursion's own one-period map). It is reported for any
-horizon, because an unstable loop never settles, however slowly it grows (k2 = -0.5:
-6e-3 1/s, a factor 1.02 over 3 s); ``info['growth_rate']`` [1/s] and
+has a growing mode (spectral abscissa or, sampled, spectral radius of the recursion's
+own one-period map, to ``STABILITY_TOL``; see :mod:`shearopt.divergence`). It is
+reported for any horizon, because an unstable loop never settles, however slowly it
+grows (k2 = -0.5: 6e-3 1/s, a factor 1.02 over 3 s); ``info['growth_rate']`` [1/s] and
 ``info['growth']`` (e^(rate t_final)) say how much that matters on this horizon.
 It does not raise by itself: a trace that stays inside the bound is a valid answer.
 """
@@ -36,7 +32,6 @@ It does not raise by itself: a trace that stays inside the bound is a valid answ
 from __future__ import annotations
 
 import json
-import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,63 +39,25 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from . import _validate as check
+from .divergence import (
+    ON_DIVERGENCE,
+    continuous_growth,
+    divergence_bound,
+    divergence_message,
+    first_divergence,
+    growth_info,
+    sampled_growth,
+)
 from .metrics import residual_vibration, step_info, tracking_error
 from .model import ModalModel
 from .params import ArmParams, Gains
-from .references import SetPoint, as_reference
+from .references import SetPoint, as_reference, reference_samples
 from .sampled import HeldPlant, held_loop_matrices, held_plant, split_delay
 
 __all__ = ["simulate", "simulate_xy", "Response", "ResponseXY"]
 
 SIGNALS = ("x", "tip", "deflection", "shear", "voltage", "cart_velocity")
-
-BOUND_FACTOR = 1e3
-"""A trace diverges past |x| or |tip| > BOUND_FACTOR (max |x_d| + l). [-]"""
-STABILITY_TOL = 1e-9
-"""Relative tolerance of the eigenvalue test of ``unstable`` (see the module docstring). [-]"""
-ON_DIVERGENCE = ("raise", "flag")
-
-
-def divergence_bound(params: ArmParams, xd: Any) -> float:
-    """The bound on |x| and |tip| past which a trace has diverged. [m]"""
-    xd = np.asarray(xd, dtype=float)
-    return BOUND_FACTOR * (float(np.max(np.abs(xd), initial=0.0)) + float(params.length))
-
-
-def first_divergence(bound: float, positions: Any, others: Any = ()) -> int | None:
-    """Index of the first sample where a position signal (|x|, |tip|) exceeds ``bound`` [m]
-    or any signal is non-finite; None if there is none. Signals are 1-D on one grid."""
-    bad = None
-    with np.errstate(invalid="ignore"):
-        for y in positions:
-            b = ~(np.abs(y) <= bound)  # NaN fails the comparison: bad
-            bad = b if bad is None else bad | b
-        for y in others:
-            b = ~np.isfinite(y)
-            bad = b if bad is None else bad | b
-    if bad is None or not bad.any():
-        return None
-    return int(np.argmax(bad))
-
-
-def continuous_growth(A: NDArray[Any]) -> tuple[bool, float]:
-    """(unstable, spectral abscissa [1/s]) of a continuous closed-loop matrix."""
-    ev = np.linalg.eigvals(A)
-    rate = float(np.max(ev.real))
-    return rate > STABILITY_TOL * max(1.0, float(np.max(np.abs(ev)))), rate
-
-
-def sampled_growth(M: NDArray[Any], T: float) -> tuple[NDArray[Any], NDArray[Any]]:
-    """(unstable, growth rate ln(rho) / T [1/s]) of one-period maps M (P, n, n)."""
-    rho = np.abs(np.linalg.eigvals(M)).max(axis=-1)
-    with np.errstate(divide="ignore"):
-        rate = np.log(rho) / T
-    return rho > 1.0 + STABILITY_TOL, rate
-
-
-def _growth_info(rate: float, t_final: float) -> dict[str, float]:
-    with np.errstate(over="ignore"):
-        return {"growth_rate": rate, "growth": float(np.exp(rate * t_final))}
 
 
 def _diverged_metrics(xd: NDArray[Any]) -> dict[str, Any]:
@@ -116,19 +73,6 @@ def _diverged_metrics(xd: NDArray[Any]) -> dict[str, Any]:
         step = dict.fromkeys(keys, float("nan")) | {"Settled": False}
         out["cart"], out["tip"] = step, dict(step)
     return out
-
-
-def divergence_message(what: str, t: float, bound: float, rate: float, unstable: bool) -> str:
-    why = (
-        f"it is unstable with these gains (growth rate {rate:.4g} 1/s)"
-        if unstable
-        else f"the linear loop is stable (growth rate {rate:.4g} 1/s): check the saturation"
-    )
-    return (
-        f"{what} diverged at t = {t:.4g} s (|x| or |tip| beyond {bound:.4g} m = "
-        f"{BOUND_FACTOR:g} x (max |reference| + length), or non-finite): {why}; "
-        "pass on_divergence='flag' for the trace up to there"
-    )
 
 
 @dataclass(frozen=True)
@@ -266,8 +210,6 @@ class ResponseXY:
 
 
 def _check(t_final: float, sample_time: float | None, dt: float | None) -> None:
-    from . import _validate as check
-
     t_final = check.real("t_final", t_final, "s", lo=0.0, lo_open=True)
     if sample_time is not None:
         sample_time = check.real("sample_time", sample_time, "s", lo=0.0, lo_open=True)
@@ -352,8 +294,6 @@ def simulate(
         the response up to there with ``diverged=True``. Either way ``unstable`` reports
         the linear loop's eigenvalue test.
     """
-    from . import _validate as check
-
     check.choice("on_divergence", on_divergence, ON_DIVERGENCE)
     _check(t_final, sample_time, dt)
     if noise is not None and (not np.isfinite(noise) or noise < 0):
@@ -364,7 +304,7 @@ def simulate(
         raise ValueError("delay needs a sample_time [s]")
     if shear_filter is not None and sample_time is None:
         raise ValueError("shear_filter acts on the sampled signal: give a sample_time [s]")
-    ref = reference_of(reference)
+    ref = SetPoint(0.1) if reference is None else as_reference(reference)
     if not isinstance(gains, Gains):
         raise ValueError("gains must be a Gains (k [V m^2], k1 [V/m], k2 [V/(m s)])")
     raise_ = on_divergence == "raise"
@@ -389,45 +329,6 @@ def simulate(
         shear_filter,
         raise_,
     )
-
-
-def reference_of(reference: Any) -> Any:
-    """The reference object of a ``reference`` argument: None (SetPoint(0.1)), any real
-    number or numpy scalar (a set point [m]), a reference object or a callable
-    t -> x_d(t). Non-finite numbers and other types are refused with a ValueError
-    naming ``reference``."""
-    from . import _validate as check
-
-    if reference is None:
-        return SetPoint(0.1)
-    if isinstance(reference, (numbers.Real, np.bool_, np.ndarray)):
-        if isinstance(reference, np.ndarray) and reference.ndim != 0:
-            raise ValueError(
-                f"reference must be a number [m], a reference object or a callable, got an "
-                f"array of shape {reference.shape} (use SampledReference(t, x) for samples)"
-            )
-        return SetPoint(check.real("reference", reference, "m"))
-    try:
-        return as_reference(reference)
-    except ValueError:
-        raise ValueError(
-            "reference must be SetPoint, Circle, Astroid, SampledReference, "
-            f"DiscreteReference, a real number [m] or a callable x_d(t), got {reference!r} "
-            f"({type(reference).__name__})"
-        ) from None
-
-
-def reference_samples(ref: Any, t: NDArray[Any]) -> tuple[NDArray[Any], ...]:
-    """(x_d [m], x_d_t [m/s], x_d_tt [m/s^2]) of a reference object on ``t`` [s], checked
-    finite (a callable may return anything)."""
-    out = tuple(np.asarray(v, dtype=float) + np.zeros_like(t) for v in ref(t))
-    for name, v in zip(("x_d", "x_d_t", "x_d_tt"), out, strict=True):
-        if not np.all(np.isfinite(v)):
-            i = int(np.argmax(~np.isfinite(v)))
-            raise ValueError(
-                f"reference: {name} is not finite at t = {t[i]:.4g} s, got {v[i]!r} [SI]"
-            )
-    return out
 
 
 def simulate_xy(
@@ -563,7 +464,7 @@ def _continuous(
         "params": params.to_dict(),
         "gains": gains.as_array(),
         "reference": repr(ref),
-        **_growth_info(rate, t_final),
+        **growth_info(rate, t_final),
         "divergence_bound": bound,
     }
     return Response(
@@ -739,7 +640,7 @@ def _sampled(
         "params": params.to_dict(),
         "gains": gains.as_array(),
         "reference": repr(ref),
-        **_growth_info(rate, t_final),
+        **growth_info(rate, t_final),
         "divergence_bound": bound,
     }
     return Response(
