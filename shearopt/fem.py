@@ -142,6 +142,7 @@ class FEMModel:
     """
 
     def __init__(self, params: ArmParams, n_elements: int = 64) -> None:
+        check.instance("params", params, ArmParams)
         n_elements = check.integer("n_elements", n_elements, lo=1)
         # dense mass, stiffness and closed-loop matrices of order 2 n_elements + 4, and
         # the eigensolver's complex copies

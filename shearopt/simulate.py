@@ -295,9 +295,16 @@ def simulate(
         the linear loop's eigenvalue test.
     """
     check.choice("on_divergence", on_divergence, ON_DIVERGENCE)
+    check.instance("params", params, ArmParams)
     _check(t_final, sample_time, dt)
-    if noise is not None and (not np.isfinite(noise) or noise < 0):
-        raise ValueError(f"noise must be finite and >= 0 [m^-2], got {noise!r}")
+    n_modes = check.integer("n_modes", n_modes, lo=1, hi=2048)
+    noise = check.optional_real("noise", noise, "m^-2", lo=0.0)
+    seed = check.seed("seed", seed)
+    delay = check.boolean("delay", delay)
+    if model is not None:
+        check.instance("model", model, ModalModel)
+    if plant is not None:
+        check.instance("plant", plant, HeldPlant)
     if noise and sample_time is None:
         raise ValueError("noise is added to the sampled sensor signal: give a sample_time [s]")
     if delay and sample_time is None:

@@ -32,6 +32,7 @@ from shearopt.design.motion import design_motion
 from shearopt.design.shapers import grid_shaper, shaper
 from shearopt.design.shaping import shape_reference
 from shearopt.design.spec import DesignSpec
+from shearopt.fem import FEMModel
 from shearopt.metrics import residual_vibration, step_info, tracking_error
 from shearopt.modes import cantilever_modes, cantilever_roots, first_eigenvalue, static_deflection
 from shearopt.references import (
@@ -44,6 +45,7 @@ from shearopt.references import (
     as_reference,
 )
 from shearopt.sampled import critical_damping, sampled_loop, scan_shear_gain
+from shearopt.simulate import simulate
 from shearopt.spectrum.characteristic import characteristic_function, eigenfunction
 
 NAN, INF = math.nan, math.inf
@@ -516,20 +518,27 @@ _hf = part(_lazy("shearopt.delay", "high_frequency_gain"), params=_pd, gains=G)
 ROWS += expand(_margin, "params", {"none": None}, ANY, marks=fix_in("delay.py"))
 ROWS += expand(_margin, "stable", {"str": "yes", "int": 2}, ANY, marks=fix_in("delay.py"))
 ROWS += expand(_hf, "params", {"none": None, "str": "x"}, ANY, marks=fix_in("delay.py"))
-_sim = part(_lazy("shearopt.simulate", "simulate"), params=P, gains=G, t_final=0.05, n_modes=2)
-# simulate.py: n_modes = check.integer("n_modes", n_modes, lo=1, hi=2048);
-# noise = check.optional_real("noise", noise, "m^-2", lo=0.0); seed = check.seed("seed", seed);
-# delay = check.boolean("delay", delay); model / plant: check.instance(...)
-_sm = fix_in("simulate.py")
-ROWS += expand(_sim, "n_modes", {"str": "3", "none": None}, ANY, marks=_sm)
-ROWS += expand(_sim, "noise", {"str": "0.1", "complex": 1j}, ANY, marks=_sm)
-ROWS += expand(_sim, "seed", {"str": "a", "fraction": 1.5}, ANY, marks=_sm)
-ROWS += expand(_sim, "delay", {"none": None}, ANY, marks=_sm)
-ROWS += expand(_sim, "model", {"str": "x"}, ANY, marks=_sm)
-ROWS += expand(_sim, "plant", {"str": "x"}, ANY, marks=_sm)
-_fem = part(_lazy("shearopt.fem", "FEMModel"), n_elements=4)
-# fem.py (FEMModel.__init__): check.instance("params", params, ArmParams)
-ROWS += expand(_fem, "params", {"none": None, "str": "x"}, ANY, marks=fix_in("fem.py"))
+
+
+# ---- simulations ----------------------------------------------------------------------
+
+_sim = part(simulate, params=P, gains=G, t_final=0.05, n_modes=2)
+ROWS += expand(_sim, "params", {"none": None, "str": "x"}, TypeError)
+ROWS += ints(_sim, "n_modes")
+ROWS += expand(_sim, "n_modes", {"zero": 0, "huge": 100_000}, ValueError)
+_sim_t = part(_sim, sample_time=0.008)  # noise, seed and delay act on the sampled loop
+ROWS += reals(_sim_t, "noise", optional=True)
+ROWS += expand(_sim_t, "noise", {"negative": -0.1}, ValueError, "[m^-2]")
+ROWS += expand(_sim_t, "seed", {"str": "a", "list": [1], "bool": True}, TypeError)
+ROWS += expand(_sim_t, "seed", {"fraction": 1.5, "negative": -1}, ValueError)
+ROWS += bools(_sim_t, "delay")
+ROWS += expand(_sim, "delay", {"none": None}, TypeError)
+ROWS += expand(_sim, "model", {"str": "x", "params": P}, TypeError)
+ROWS += expand(_sim_t, "plant", {"str": "x", "int": 1}, TypeError)
+_fem = part(FEMModel, params=P, n_elements=4)
+ROWS += expand(_fem, "params", {"none": None, "str": "x", "gains": G}, TypeError)
+ROWS += ints(_fem, "n_elements")
+ROWS += expand(_fem, "n_elements", {"zero": 0}, ValueError)
 
 
 @pytest.mark.parametrize("fn,kwargs,exc,word", ROWS)
@@ -557,6 +566,7 @@ def test_wrong_types_are_both_type_and_value_errors():
         (lambda v: SetPoint(v), "value", 78.5),
         (lambda v: DesignSpec(t_final=v), "t_final", 78.5),
         (lambda v: Circle(radius=v), "radius", 78.5),
+        (as_reference, "value", 78.5),
     ],
 )
 @pytest.mark.parametrize("kind", [np.float32, np.float64, np.array, np.int64])
