@@ -487,12 +487,11 @@ _labelled = part(
     n_omega=200,
     spectrum_omega_max=300.0,
 )
-# maps/labelled.py: spectrum_omega_max = check.real(..., "rad s^-1", positive=True);
-# fallback_limit = check.integer("fallback_limit", ..., lo=0); seed = check.integer(..., lo=0)
-_lab = fix_in("maps/labelled.py")
-ROWS += expand(_labelled, "spectrum_omega_max", {"str": "0.1", "nan": NAN}, ANY, marks=_lab)
-ROWS += expand(_labelled, "fallback_limit", {"str": "3", "negative": -1}, ANY, marks=_lab)
-ROWS += expand(_labelled, "seed", {"str": "a", "fraction": 1.5}, ANY, marks=_lab)
+ROWS += reals(_labelled, "spectrum_omega_max", "rad s^-1")
+ROWS += expand(_labelled, "spectrum_omega_max", {"zero": 0.0, "negative": -1.0}, ValueError)
+ROWS += ints(_labelled, "fallback_limit")
+ROWS += expand(_labelled, "seed", WRONG_INT, TypeError)
+ROWS += expand(_labelled, "seed", {"fraction": 1.5, "negative": -1}, ValueError)
 _boundary = part(
     _lazy("shearopt.boundary", "stability_boundary"),
     params=P,

@@ -75,6 +75,13 @@ def test_missed_crossings_are_caught_by_the_verification_points():
         ),
         ({"k": [0.5, 0.5]}, "repeated"),
         ({"omega_max": -1.0}, "omega_max"),
+        ({"params": None}, "params"),
+        ({"spectrum_omega_max": 0.0}, r"spectrum_omega_max must be > 0 \[rad s\^-1\]"),
+        ({"spectrum_omega_max": "1e4"}, "spectrum_omega_max"),
+        ({"fallback_limit": -1}, "fallback_limit"),
+        ({"fallback_limit": 2.5}, "fallback_limit"),
+        ({"seed": "a"}, "seed"),
+        ({"seed": -1}, "seed"),
     ],
 )
 def test_bad_input(kwargs, match):

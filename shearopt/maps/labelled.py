@@ -213,13 +213,20 @@ def exact_stable_map(
     from scipy.sparse.csgraph import connected_components
 
     t0 = time.perf_counter()
-    if not isinstance(params, ArmParams):
-        raise ValueError("params must be an ArmParams")
+    check.instance("params", params, ArmParams)
     if params.damping_ratio != 0:
         raise ValueError(
             "damping_ratio must be 0 [-] for the exact map (modal damping has no characteristic "
             "function); use viscous_damping [1/s] or kelvin_voigt [s]"
         )
+    omega_max = check.real("omega_max", omega_max, "rad s^-1", positive=True)
+    n_omega = check.integer("n_omega", n_omega, lo=16, hi=10_000_000)
+    verify = check.integer("verify", verify, lo=0, hi=100)
+    seed = check.integer("seed", seed, lo=0)
+    spectrum_omega_max = check.real(
+        "spectrum_omega_max", spectrum_omega_max, "rad s^-1", positive=True
+    )
+    fallback_limit = check.integer("fallback_limit", fallback_limit, lo=0)
     vals = {"k": k, "k1": k1, "k2": k2}
     arrays = {n: check.axis(n, v, _UNITS[n], max_size=4000) for n, v in vals.items()}
     free = [n for n in ("k", "k1", "k2") if np.ndim(vals[n]) > 0 and arrays[n].size > 1]
@@ -230,9 +237,6 @@ def exact_stable_map(
     axes = (free[0], free[1])
     ax, bx = np.sort(arrays[axes[0]]), np.sort(arrays[axes[1]])
     nx, ny = ax.size, bx.size
-    omega_max = check.real("omega_max", omega_max, "rad/s", lo=0.0, lo_open=True)
-    n_omega = check.integer("n_omega", n_omega, lo=16, hi=10_000_000)
-    verify = check.integer("verify", verify, lo=0, hi=100)
     A, B = np.meshgrid(ax, bx, indexing="ij")
     from ..boundary import stability_boundary
 
