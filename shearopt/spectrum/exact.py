@@ -445,6 +445,34 @@ def _search(
 
 
 # ------------------------------------------------------------------------ the entry
+def _expected_count(params: ArmParams, omega_max: float) -> int:
+    """About how many zeros lie in the strip |Im s| <= omega_max: two per arm mode
+    below omega_max (omega_n ~ sqrt(alpha) (n pi / l)^2), and a few real ones. [-]"""
+    n = math.sqrt(omega_max / math.sqrt(params.alpha)) * params.length / math.pi
+    return int(2 * n) + 8
+
+
+def _check_work(params: ArmParams, omega_max: float) -> None:
+    """Refuse a strip whose zeros would take longer than the work budget to find.
+
+    The zeros grow like sqrt(omega_max) and each costs Newton steps and its share of
+    the argument-principle contour, which lengthens with them. Measured (paper's arm,
+    default gains, 2-core reference machine): omega_max = 1e7 rad/s: 407 zeros, 0.9 s;
+    1e8: 1285, 8.6 s; 1e9: 4055, 13 s; 1e10: 12819, 191 s. Estimate 3 ms per zero
+    times (1 + zeros / 4000) (1.4, 5.1, 25, 160 s for those): with the default budget
+    the strip ends near 3e9 rad/s for this arm (every value the suite, the report and
+    the CLI use is at most 4e5 rad/s, ~80 zeros)."""
+    from ..resources import check_work
+
+    n = _expected_count(params, omega_max)
+    check_work(
+        3e-3 * n * (1.0 + n / 4000.0),
+        f"exact_spectrum with omega_max = {omega_max:g} [rad/s] (about {n} eigenvalues in "
+        "the strip)",
+        "lower omega_max [rad/s]",
+    )
+
+
 def exact_spectrum(
     params: ArmParams,
     gains: Gains,
@@ -495,6 +523,7 @@ def exact_spectrum(
     rtol = check.real("rtol", rtol, "-", lo=0.0, lo_open=True)
     if not isinstance(params, ArmParams):
         raise ValueError("params must be an ArmParams")
+    _check_work(params, omega_max)
     gains = Gains.of(gains)
     loop = Loop.of(params, gains)
     ff = far_field_radius(loop, omega_max)
