@@ -24,7 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from . import _validate as check
 from .params import ArmParams, Gains
+from .resources import check_memory, check_work
 from .spectrum.characteristic import F_scaled as _F_scaled
 from .spectrum.characteristic import Loop as _Loop
 
@@ -79,6 +81,25 @@ class Boundary:
         return np.stack([self.a[m], self.b[m]], axis=1)
 
 
+#: Fewest frequency samples of a boundary (half geometric, half linear): fewer cannot
+#: trace even the first resonance. [-]
+MIN_OMEGA = 16
+
+
+def _check_size(n_omega: int) -> None:
+    """Refuse a frequency grid beyond the memory or work budget, before allocating it.
+
+    Measured with tracemalloc (paper's arm, ('k', 'k1') at k2 = 0.5, omega_max = 2e4
+    rad/s): the peak is 684 B per frequency sample at n_omega = 1e5, 1e6 and 4e6 (the
+    grid, F0 and the three gain pieces at complex s and their temporaries, the 2 x 2
+    solves), and the time 13-14 us per sample there (55 s at 4e6; 1e7, the most that
+    ``exact_stable_map`` asks, is about 140 s and 6.4 GiB)."""
+    hint = f"use fewer frequency samples (n_omega = {n_omega} [-])"
+    what = f"stability_boundary with n_omega = {n_omega} [-]"
+    check_memory(700.0 * n_omega, what, hint)
+    check_work(14e-6 * n_omega, what, hint)
+
+
 def _pieces(params: ArmParams, s: NDArray[Any]) -> dict[str, NDArray[Any]]:
     """F0 and the three gain coefficients at s, all with the same scaling exp(m(s))."""
     loop = _Loop.of(params, Gains(0.0, 0.0, 0.0))
@@ -105,7 +126,9 @@ def stability_boundary(
     omega_max : float
         Highest crossing frequency traced. [rad s^-1]
     n_omega : int
-        Frequency samples (geometric from 1e-3 rad/s, then linear). [-]
+        Frequency samples (half geometric from 1e-3 rad/s, half linear), at least
+        :data:`MIN_OMEGA` = 16; refused beyond the memory or work budget
+        (:mod:`shearopt.resources`; about 700 B and 14 us per sample). [-]
 
     Examples
     --------
@@ -113,15 +136,20 @@ def stability_boundary(
     >>> ("k", 0.0) in bd.lines
     True
     """
-    if len(axes) != 2 or set(axes) | set(fixed) != set(_NAMES) or len(fixed) != 1:
+    if (
+        not isinstance(fixed, dict)
+        or isinstance(axes, str)
+        or len(axes) != 2
+        or set(axes) | set(fixed) != set(_NAMES)
+        or len(fixed) != 1
+    ):
         raise ValueError(
             "axes must be two of 'k', 'k1', 'k2' and fixed the third, e.g. {'k2': 0.5}"
         )
-    for name, val in fixed.items():
-        if not np.isfinite(val):
-            raise ValueError(f"{name} must be finite [{_UNITS[name]}]")
-    if not (np.isfinite(omega_max) and omega_max > 0):
-        raise ValueError("omega_max must be finite and > 0 [rad s^-1]")
+    fixed = {name: check.real(name, val, _UNITS[name]) for name, val in fixed.items()}
+    omega_max = check.real("omega_max", omega_max, "rad s^-1", lo=0.0, lo_open=True)
+    n_omega = check.integer("n_omega", n_omega, lo=MIN_OMEGA)
+    _check_size(n_omega)
     fname, fval = next(iter(fixed.items()))
     om = np.unique(
         np.concatenate(
