@@ -375,6 +375,36 @@ def high_frequency_gain(params: ArmParams, gains: Gains) -> dict[str, Any]:
     }
 
 
+def _check_map_size(
+    params: ArmParams, n_k: int, n_points: int, n_freq: int, n_stable: int | None
+) -> None:
+    """Refuse a delay-margin map beyond the memory or work budget, before Z is computed.
+
+    Measured (tracemalloc and wall time, 6 x 6 grids, 2-core reference machine): the
+    frequency work arrays peak at 600-650 B per frequency (at most 400 000 of them);
+    the map holds two float64 results and a verdict per point (17 B); a stable,
+    delay-robust point costs 320-400 ns per frequency (LAG_VISC of tests/test_delay.py,
+    14 000-16 000 frequencies, 5 ms a point) and 1.1 us with Kelvin-Voigt damping (the
+    report's arm, 30 000 frequencies, 32 ms), the others nothing. The estimate takes
+    300 ns per frequency for every point the verdicts call stable (all of them when
+    ``stable`` is not given; the stability map's own guards then apply too), plus the
+    delay-robustness test of each value of k (high_frequency_gain: 3 ms with the exact
+    Z of an undamped arm, 0.13 s with the modal sum of a modally damped one)."""
+    from .resources import check_memory, check_work
+
+    grid = f"a {n_points}-point delay-margin map (axes k, k1, k2)"
+    check_memory(17.0 * n_points + 650.0 * n_freq, grid, "use fewer values on the axes k, k1, k2")
+    n_eval = n_points if n_stable is None else n_stable
+    per_k = 3e-3 if params.damping_ratio == 0 else 0.12
+    check_work(
+        300e-9 * n_freq * n_eval + per_k * n_k,
+        f"{grid} with {n_eval} stable points to search and {n_freq} frequencies "
+        "(set by omega_max [rad/s])",
+        "use fewer values on the axes k, k1, k2 [V m^2, V m^-1, V m^-1 s^-1] or a lower "
+        "omega_max [rad/s]",
+    )
+
+
 def delay_margin_map(
     params: ArmParams,
     k: Any,
@@ -389,26 +419,39 @@ def delay_margin_map(
     exponential-stability verdicts at tau_d = 0 (e.g. a stability_map's ``stable``)."""
     import xarray as xr
 
+    if not isinstance(params, ArmParams):
+        raise ValueError("params must be an ArmParams")
     ks = check.axis("k", k, "V m^2")
     k1s = check.axis("k1", k1, "V m^-1")
     k2s = check.axis("k2", k2, "V m^-1 s^-1")
+    omega_max = check.real("omega_max", omega_max, "rad s^-1", lo=0.0, lo_open=True)
+    shape = (ks.size, k1s.size, k2s.size)
+    n_points = ks.size * k1s.size * k2s.size
+    if stable is not None:
+        stable = np.asarray(stable)
+        if stable.size != n_points:
+            raise ValueError(
+                f"stable must hold one verdict per grid point ({n_points} = "
+                f"{ks.size} x {k1s.size} x {k2s.size}), got {stable.size}"
+            )
+        stable = stable.astype(bool).reshape(shape)
     p0 = params.replace(input_delay=0.0, voltage_limit=None)
     w = _frequency_grid(p0, omega_max)
-    s = 1j * w
-    z = _signal_response(p0, s)
-    gs = s * s if p0.controller == "shear_rate" else s
-    pd = _pd(p0, s)
-    c = p0.servo_gain
-    shape = (ks.size, k1s.size, k2s.size)
-    margin = np.full(shape, np.nan)
-    freq = np.full(shape, np.nan)
-    if stable is None:
+    _check_map_size(p0, ks.size, n_points, w.size, None if stable is None else int(stable.sum()))
+    if stable is None:  # (before Z: the map's own guards refuse a grid too large)
         from .maps import stability_map
 
         stable = stability_map(
             p0, k=ks, k1=k1s, k2=k2s, progress=False, executor="serial"
         ).stable.values
     stable = np.asarray(stable, dtype=bool).reshape(shape)
+    s = 1j * w
+    z = _signal_response(p0, s)
+    gs = s * s if p0.controller == "shear_rate" else s
+    pd = _pd(p0, s)
+    c = p0.servo_gain
+    margin = np.full(shape, np.nan)
+    freq = np.full(shape, np.nan)
     robust_k = {float(kk): _robust(p0, Gains(float(kk), 1.0, 1.0))[0] for kk in ks}
     for i, kk in enumerate(ks):
         for j, a1 in enumerate(k1s):
