@@ -113,3 +113,153 @@ def test_modal_model_residual_must_be_bool(residual):
 def test_modal_model_residual_numpy_bool():
     assert ModalModel(P, n_modes=4, residual=np.bool_(False)).residual is False
     assert ModalModel(P, n_modes=4, residual=np.True_).n_states == ModalModel(P, 4).n_states
+
+
+# ---------------------------------------------------------------- stability_boundary
+def _boundary(**kw):
+    from shearopt.boundary import stability_boundary
+
+    return stability_boundary(P, {"k2": 0.5}, ("k", "k1"), **kw)
+
+
+@pytest.mark.parametrize("n_omega", [0, 1, 15, -3, 2.5, "20000", None])
+def test_boundary_n_omega_must_be_an_integer_of_at_least_16(n_omega):
+    """n_omega = 0 used to return an empty boundary."""
+    with pytest.raises((ValueError, TypeError), match="n_omega"):
+        _boundary(omega_max=500.0, n_omega=n_omega)
+
+
+def test_boundary_smallest_n_omega_traces_points():
+    bd = _boundary(omega_max=500.0, n_omega=16)
+    assert bd.omega.size >= 8  # the two halves of the grid share at most their ends
+
+
+@pytest.mark.parametrize("kw", [{"omega_max": "2e4"}, {"omega_max": float("nan")}])
+def test_boundary_omega_max_named(kw):
+    with pytest.raises((ValueError, TypeError), match=r"omega_max .*\[rad s\^-1\]"):
+        _boundary(n_omega=200, **kw)
+
+
+def test_boundary_billion_frequencies_refused_by_default():
+    """1e9 samples: ~650 GiB and hours; refused before the grid is allocated."""
+    with pytest.raises((MemoryBudgetError, WorkBudgetError), match=r"n_omega = 1000000000 \[-\]"):
+        _boundary(n_omega=10**9)
+
+
+def test_boundary_memory_refused(monkeypatch):
+    monkeypatch.setenv("SHEAROPT_MEMORY_BUDGET", "1M")  # 20000 samples need ~14 MB
+    with pytest.raises(MemoryBudgetError, match="n_omega = 20000"):
+        _boundary()
+
+
+# ------------------------------------------------------------------- exact_spectrum
+def test_exact_spectrum_huge_strip_refused_by_default():
+    """omega_max = 1e12 rad/s: ~1.3e5 eigenvalues, hours of work."""
+    from shearopt.spectrum.exact import exact_spectrum
+
+    with pytest.raises(WorkBudgetError, match=r"omega_max = 1e\+12 \[rad/s\] \(about \d+ eig"):
+        exact_spectrum(P, G, omega_max=1e12)
+
+
+def test_exact_spectrum_largest_strip_in_use_still_runs():
+    """4e5 rad/s is the widest strip the package asks for (small_delay_analysis)."""
+    from shearopt.spectrum.exact import exact_spectrum
+
+    sp = exact_spectrum(P, G, omega_max=4e5, tail=False)
+    assert sp.values.size > 40
+
+
+def test_exact_spectrum_work_budget_from_environment(monkeypatch):
+    from shearopt.spectrum.exact import exact_spectrum
+
+    monkeypatch.setenv("SHEAROPT_WORK_BUDGET", "0.001")
+    with pytest.raises(WorkBudgetError, match=r"omega_max = 3000 \[rad/s\]"):
+        exact_spectrum(P, G, omega_max=3000.0)
+
+
+# ----------------------------------------------------------------- delay_margin_map
+LAG_VISC = P.replace(motor_lag=0.002, viscous_damping=40.0)
+BIG_AXES = dict(
+    k=np.linspace(0.05, 2.0, 1000), k1=np.linspace(10.0, 200.0, 1000), k2=np.linspace(0.1, 1, 100)
+)
+
+
+def test_delay_margin_map_1e8_points_refused_by_default():
+    """The check comes before Z and before the stability map of 1e8 points."""
+    from shearopt.delay import delay_margin_map
+
+    with pytest.raises((WorkBudgetError, MemoryBudgetError), match=r"100000000-point .*k, k1, k2"):
+        delay_margin_map(LAG_VISC, **BIG_AXES)
+
+
+def test_delay_margin_map_counts_only_stable_points(monkeypatch):
+    """Unstable points cost nothing: 1e8 of them with the verdicts given are no search."""
+    from shearopt.delay import delay_margin_map
+
+    monkeypatch.setenv("SHEAROPT_WORK_BUDGET", "0.001")
+    few = dict(k=[0.5, 1.0], k1=[50.0, 100.0], k2=[0.5])
+    with pytest.raises(WorkBudgetError, match="4 stable points"):
+        delay_margin_map(LAG_VISC, stable=np.ones(4, bool), **few)
+
+
+def test_delay_margin_map_memory_refused(monkeypatch):
+    from shearopt.delay import delay_margin_map
+
+    monkeypatch.setenv("SHEAROPT_MEMORY_BUDGET", "1K")
+    with pytest.raises(MemoryBudgetError, match="k, k1, k2"):
+        delay_margin_map(LAG_VISC, [0.5], [50.0], [0.5], stable=[False])
+
+
+@pytest.mark.parametrize(
+    "kw,word",
+    [
+        ({"stable": np.ones(5, bool)}, "stable"),
+        ({"omega_max": "1e6"}, r"omega_max .*\[rad s\^-1\]"),
+    ],
+)
+def test_delay_margin_map_bad_input_named(kw, word):
+    from shearopt.delay import delay_margin_map
+
+    with pytest.raises((ValueError, TypeError), match=word):
+        delay_margin_map(LAG_VISC, [0.5, 1.0], [50.0, 100.0], [0.5], **kw)
+
+
+# -------------------------------------------------------------------- stability_map
+def test_map_1e8_points_in_memory_refused_by_default():
+    """1e8 points fit the memory budget (47 B a point) but run for hours: without a
+    store a killed sweep loses everything, so it is refused, naming store=."""
+    from shearopt.maps import stability_map
+
+    # (a machine with less than 9 GB of memory refuses it for its size first)
+    with pytest.raises((WorkBudgetError, MemoryBudgetError), match=r"100000000-point map.*store="):
+        stability_map(P, progress=False, **BIG_AXES)
+
+
+def test_map_with_store_is_not_time_bounded(monkeypatch, tmp_path):
+    """A store sweep is resumable: the work budget does not apply, the memory one does."""
+    from shearopt.maps import stability_map
+
+    monkeypatch.setenv("SHEAROPT_WORK_BUDGET", "0.001")  # the least allowed
+    # 200 points of N = 4 are estimated above 1 ms; the models (N = 4, 5) below it
+    kw = dict(
+        k=np.linspace(0.1, 2.0, 20),
+        k1=np.linspace(10.0, 200.0, 10),
+        n_modes=4,
+        check_modes=5,
+        progress=False,
+        executor="serial",
+    )
+    with pytest.raises(WorkBudgetError, match="store="):
+        stability_map(P, **kw)
+    ds = stability_map(P, store=tmp_path / "m.zarr", **kw)
+    assert ds.stable.size == 200
+
+
+def test_map_chunk_memory_refused(monkeypatch):
+    """chunk_size points of closed-loop matrices per worker (~33 GB here, the held map
+    43 MB), named before any work."""
+    from shearopt.maps import stability_map
+
+    monkeypatch.setenv("SHEAROPT_MEMORY_BUDGET", "2G")
+    with pytest.raises(MemoryBudgetError, match=r"chunk_size = 10000000 \[-\]"):
+        stability_map(P, k=BIG_AXES["k"], k1=BIG_AXES["k1"], chunk_size=10**7, progress=False)

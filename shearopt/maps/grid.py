@@ -39,7 +39,7 @@ from .._pool import explain_broken_pool, is_broken, process_pool, shutdown_pool
 from ..bounds import bounds_hold
 from ..modes import first_eigenvalue
 from ..params import PAPER_LAMBDA1, ArmParams
-from ..resources import check_memory
+from ..resources import check_memory, check_work
 from .kernel import KERNELS, REASONS, VARIABLES, MapConfig, compute_chunk
 from .store import MapStore, store_paths
 
@@ -198,12 +198,9 @@ def stability_map(
     sizes = [a.size for _, a in dims]
     n_points = int(np.prod(sizes))
     n_vars = len(VARIABLES) + 2
-    if store is None or nc_path is not None:
-        check_memory(
-            9 * n_vars * n_points,
-            f"a {n_points}-point map held in memory",
-            "pass store='map.zarr' to stream it to disk, or use fewer axis values",
-        )
+    _check_size(
+        n_points, ks.size * k1s.size * k2s.size, n_modes, chunk_size, executor, store, nc_path
+    )
     chunks = _chunk_shape(sizes, 3, chunk_size)
     coords = {name: ax for name, ax in dims}
     key = _hash(
@@ -341,6 +338,58 @@ def stability_map(
         with atomic_path(nc_path) as tmp:  # concurrent writers: the last one wins, whole
             ds.to_netcdf(tmp)
     return ds
+
+
+def _check_size(
+    n_points: int,
+    n_gains: int,
+    n_modes: int,
+    chunk_size: int,
+    executor: Any,
+    store: Any,
+    nc_path: Path | None,
+) -> None:
+    """Refuse a map beyond the memory or work budget before any work.
+
+    Measured with tracemalloc (paper's arm, N = 16, dense kernel, serial, 200 x 100 and
+    400 x 100 points): the finished map keeps 47 B per point (the variables of
+    ``VARIABLES``: five float64, two bool, one int8 = 43 B, plus the two bool bound
+    masks over (k, k1, k2) and the coordinates); each chunk being computed peaks at
+    about 32 KiB per chunk point (chunk_size 512, 2048 and 8192 alike), three float64
+    n x n closed-loop matrices for n = 2 N + 5 states (24 n^2 B). Time per point
+    (wall, in process): structured kernel 25, 46, 109, 272 us and dense 167, 301, 972
+    us at N = 8, 16, 32, 64; the estimate takes 40 us (N / 16)^1.3, the faster kernel,
+    shared among the workers.
+
+    Held in memory (no store, or a ``.nc`` store written whole at the end), the map
+    must fit the memory budget and, because a killed in-memory sweep loses everything,
+    finish within the work budget: a longer one belongs in a store (resumable, streamed
+    chunk by chunk, read back lazily), which is bounded by the chunks in flight only."""
+    workers = 1 if executor == "serial" else int(getattr(executor, "_max_workers", 0) or 0)
+    chunk_pts = min(chunk_size, n_points)
+    # workers computing at once: no more than the chunks (a single chunk runs in process)
+    workers = min(workers or (os.cpu_count() or 1), -(-n_points // chunk_pts))
+    n_states = 2 * n_modes + 5
+    chunk_bytes = 24.0 * n_states**2 * chunk_pts * workers
+    held = (
+        43.0 * n_points + 2.0 * n_gains if (store is None or nc_path is not None) else 2.0 * n_gains
+    )
+    remedy = "pass store='map.zarr' to stream it to disk, or use fewer axis values"
+    if store is None or nc_path is not None:
+        check_memory(held, f"a {n_points}-point map held in memory", remedy)
+    check_memory(
+        held + chunk_bytes,
+        f"a {n_points}-point map with chunk_size = {chunk_size} [-] and n_modes = {n_modes} [-] "
+        f"({workers} worker(s) holding one chunk's closed-loop matrices each)",
+        "use a smaller chunk_size [-] or fewer modes",
+    )
+    if store is None:
+        per_point = 40e-6 * (n_modes / 16.0) ** 1.3
+        check_work(
+            per_point * n_points / workers,
+            f"a {n_points}-point map in memory (n_modes = {n_modes} [-], {workers} worker(s))",
+            remedy + " (a store is resumable after any stop)",
+        )
 
 
 def _in_memory_limit() -> int:
