@@ -224,3 +224,86 @@ def test_the_policy_lives_below_the_simulators():
 
     assert sim.divergence_bound is policy.divergence_bound
     assert sim.first_divergence is policy.first_divergence
+
+
+# -- design metrics of a diverging candidate: the worst values, never NaN -----------
+
+#: far past the critical shear gain: the 8-mode digital loop of DAMPED diverges (its
+#: spectral radius, from the independent sampled_loop, is checked > 1 below)
+G_DIVERGING = Gains(40.0, 79.2, 0.5)
+WORST = {
+    "tip_settling_s": math.inf,
+    "cart_settling_s": math.inf,
+    "tip_settled": False,
+    "tip_overshoot_pct": math.inf,
+    "cart_overshoot_pct": math.inf,
+    "peak_voltage_V": math.inf,
+    "residual_tip_vibration_m": math.inf,
+}
+
+
+def test_design_metrics_of_a_diverging_candidate_are_the_worst_not_an_error():
+    from shearopt.design.metrics import design_metrics
+    from shearopt.design.spec import DesignSpec
+
+    p, spec = DAMPED.replace(voltage_limit=None), DesignSpec()
+    assert sampled_loop(p, T, 8).spectral_radius(G_DIVERGING) > 1.0
+    bad = design_metrics(p, G_DIVERGING, SetPoint(0.1), spec, T, 8)
+    good = design_metrics(p, G, SetPoint(0.1), spec, T, 8)
+    assert bad.keys() == good.keys()
+    assert {k: bad[k] for k in WORST} == WORST
+    assert bad["spectral_radius"] > 1.0
+    assert all(math.isfinite(v) for v in good.values() if not isinstance(v, bool))
+
+
+def test_batch_metrics_of_a_diverged_candidate_have_no_nan():
+    from shearopt.design.metrics import batch_metrics
+    from shearopt.design.spec import DesignSpec
+
+    bl = BatchedLoop(DAMPED.replace(voltage_limit=None), T, 8)
+    gains = np.array([G.as_array(), G_DIVERGING.as_array()])
+    m = batch_metrics(bl, gains, np.array([0.1]), DesignSpec(), 0.1)
+    assert m["diverged"].tolist() == [False, True]
+    for key, want in WORST.items():
+        assert m[key][1] == want, key
+        assert not np.any(np.isnan(m[key].astype(float))), key
+    assert math.isfinite(m["peak_voltage_V"][0]) and math.isfinite(m["tip_settling_s"][0])
+    # inf ranks last: the stable candidate is the better one in every objective
+    assert np.argmin(m["tip_settling_s"]) == 0 and np.argmin(m["peak_voltage_V"]) == 0
+
+
+def _design(gains: Gains) -> object:
+    """A MotionDesign holding ``gains`` for the set-point move (no search run)."""
+    from shearopt.design.result import MotionDesign
+    from shearopt.design.spec import DesignSpec
+
+    p = DAMPED.replace(voltage_limit=None)
+    return MotionDesign(
+        "gains", p, gains, None, np.array([0.1]), T, 0.1, DesignSpec(), [{}], [], [], [], {}, 4
+    )
+
+
+def test_sensitivity_and_tradeoff_of_a_diverging_design_are_inf_not_nan():
+    from shearopt.design.tradeoff import sensitivity, tradeoff
+
+    designs = {"ok": _design(G), "diverging": _design(G_DIVERGING)}
+    ds = sensitivity(designs, "frequency", values=[-0.05, 0.0], t_final=2.0)
+    for name in ("tip_settling_s", "residual_vibration_m", "tip_overshoot_pct", "peak_voltage_V"):
+        v = ds[name].values
+        assert not np.any(np.isnan(v)), name
+        assert np.all(v[1] == math.inf), name  # the diverging design, at every value
+        assert np.all(np.isfinite(v[0])), name
+    assert not ds["meets_spec"].values[1].any() and not ds["stable"].values[1].any()
+    tr = tradeoff(designs, {"payload_ratio": (0.0, 0.1)}, n_samples=1, t_final=0.5)
+    assert tr["worst_settling_s"].values.tolist()[1] == math.inf
+    assert not np.any(np.isnan(tr["nominal_settling_s"].values))
+    assert tr["pareto"].values.tolist() == [True, False]  # inf is dominated
+
+
+def test_shaper_design_on_a_diverging_loop_says_so():
+    """The shaper's mode fit reads the loop's samples: a diverging loop (NaN from there
+    on in the batched screen) is refused by name, not fitted."""
+    from shearopt.design.motion import design_motion
+
+    with pytest.raises(RuntimeError, match=r"diverges at t = .* s"):
+        design_motion(DAMPED, method="zv", gains=G_DIVERGING, quick=True, n_modes=4)

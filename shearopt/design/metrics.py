@@ -9,6 +9,11 @@ re-runs :func:`shearopt.simulate.simulate` for one candidate (the reference), an
 Settling (python-control's step_info definition): the first output time after the
 last one outside the band |y - target| < band |target|; a response still outside the
 band at the end of the horizon is "not settled" (settling time inf).
+
+A candidate whose simulation diverges (:mod:`shearopt.divergence`) gets the worst
+value of every metric: settling times, overshoots, peak voltage and residual
+vibration inf, ``tip_settled`` False (never NaN, so every comparison and ranking
+puts it last); its spectral radii are computed as for any other.
 """
 
 from __future__ import annotations
@@ -56,7 +61,8 @@ def design_metrics(
     """True metrics of one design in one scenario (simulate on a T/16 grid), in the modal
     model with ``n_modes`` or, with ``fem_elements``, in the Hermite FEM (ideal servo,
     lagged or torque drive).
-    ``target`` is the final position (default: the reference's final value). [SI]"""
+    ``target`` is the final position (default: the reference's final value). A run that
+    diverges gets the worst values (inf, not settled; see the module docstring). [SI]"""
     tf = (t_final or spec.t_final) + 1.0
     plant = None
     if fem_elements is not None:
@@ -73,12 +79,26 @@ def design_metrics(
         dt=sample_time / 16,
         plant=plant,
         shear_filter=shear_filter,
+        on_divergence="flag",
     )
+    rho, rho_v = radii(sampled_loop(params, sample_time, n_modes, plant=plant), gains, shear_filter)
+    if r.diverged:  # no metric of the trace cut where it left the bound: the worst values
+        inf = float("inf")
+        return {
+            "tip_settling_s": inf,
+            "cart_settling_s": inf,
+            "tip_settled": False,
+            "tip_overshoot_pct": inf,
+            "cart_overshoot_pct": inf,
+            "peak_voltage_V": inf,
+            "spectral_radius": rho,
+            "vibration_radius": rho_v,
+            "residual_tip_vibration_m": inf,
+        }
     final = float(r.xd[-1]) if target is None else float(target)
     tip = step_metrics(r.t, r.tip[None, :], final, spec.band)
     cart = step_metrics(r.t, r.x[None, :], final, spec.band)
     m = r.metrics(after=tf / 2)
-    rho, rho_v = radii(sampled_loop(params, sample_time, n_modes, plant=plant), gains, shear_filter)
     return {
         "tip_settling_s": float(tip["settling_s"][0]),
         "cart_settling_s": float(cart["settling_s"][0]),
@@ -117,8 +137,9 @@ def batch_metrics(
         "tip_settled": tip["settled"] & ~div,
         "tip_overshoot_pct": np.where(div, np.inf, tip["overshoot_pct"]),
         "cart_overshoot_pct": np.where(div, np.inf, cart["overshoot_pct"]),
-        "peak_voltage_V": np.abs(out["voltage"]).max(axis=1),
-        "residual_tip_vibration_m": np.abs(defl).max(axis=1),
+        # a diverged candidate's outputs are NaN from diverged_at on: inf, as its settling
+        "peak_voltage_V": np.where(div, np.inf, np.abs(out["voltage"]).max(axis=1)),
+        "residual_tip_vibration_m": np.where(div, np.inf, np.abs(defl).max(axis=1)),
         "diverged": div,
     }
     return res

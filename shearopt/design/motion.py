@@ -71,6 +71,11 @@ def _dominant_mode(
     ref = np.clip(np.arange(n_ramp + 1) * T / ramp, 0.0, 1.0) * target
     n_fit = 160
     out = bl.simulate(np.array([gains.as_array()]), ref, (n_ramp + 8 + n_fit) * T)
+    if out["diverged"][0]:  # its samples are NaN from there on: nothing to fit
+        raise RuntimeError(
+            f"shaper: the loop of gains {gains} diverges at t = {out['diverged_at'][0]:.4g} s "
+            "after the unshaped move; there is no vibration mode to shape"
+        )
     y = out["tip"][0, :: bl.n_sub] - target  # at the samples t_j
     j0 = n_ramp + 8
     j = np.arange(j0, y.size)
@@ -447,6 +452,8 @@ def _certificate(
                 "tip_overshoot_pct": m["tip_overshoot_pct"],
                 "peak_voltage_V": m["peak_voltage_V"],
                 "stable": rho <= spec.rho_max,
+                # design_metrics gives a diverged run inf peak voltage (never NaN)
+                "diverged": not np.isfinite(m["peak_voltage_V"]),
                 "meets_spec": bool(
                     m["tip_settled"]
                     and m["tip_overshoot_pct"] <= 100 * spec.tip_overshoot + 1e-6
@@ -464,6 +471,8 @@ def _certificate(
         where = f"FEM ({fem_elements} elements) in scenario {f['scenario'] or 'nominal'}"
         if not f.get("stable", True):
             reasons.append(f"{where}: spectral radius {f['spectral_radius']:.6f} > {spec.rho_max}")
+        elif f.get("diverged", False):
+            reasons.append(f"{where}: the simulation diverged (see shearopt.divergence)")
         elif not f.get("meets_spec", True):
             reasons.append(
                 f"{where}: the specification fails (tip settling {f['tip_settling_s']:.4g} s, "

@@ -75,12 +75,14 @@ def _evaluate(d: MotionDesign, change: dict[str, float], t_final: float) -> dict
     # the verdict is the finer model's (2N modes): at 1 - 1e-7 the N-mode radius can sit on
     # the wrong side of 1 (measured: e = -0.05, radius 1.0000001 at N = 12, 0.99982 at N = 24
     # and in the FEM); an unstable loop has no settling, even before the simulation blows up
-    div = bool(out["diverged"][0]) or bool(rho2[0] >= 1.0)
+    diverged = bool(out["diverged"][0])
+    div = diverged or bool(rho2[0] >= 1.0)
     return {
         "tip_settling_s": float(np.inf if div else tip["settling_s"][0]),
         "residual_vibration_m": float(np.inf if div else np.abs(defl).max()),
         "tip_overshoot_pct": float(np.inf if div else tip["overshoot_pct"][0]),
-        "peak_voltage_V": float(np.abs(out["voltage"][0]).max()),
+        # a diverged run's voltages are NaN from diverged_at on: the worst value, inf
+        "peak_voltage_V": float(np.inf if diverged else np.abs(out["voltage"][0]).max()),
         "spectral_radius": float(rho2[0]),
         "resolved": float((rho[0] >= 1.0) == (rho2[0] >= 1.0)),
     }
@@ -112,7 +114,8 @@ def sensitivity(
     xarray.Dataset with tip_settling_s [s], residual_vibration_m [m],
     tip_overshoot_pct [%], peak_voltage_V [V], spectral_radius [-] (of the 2N-mode loop),
     stable (2N modes), resolved (N and 2N modes agree on stability) and meets_spec
-    (bool). Unstable loops have infinite settling and residual vibration.
+    (bool). Unstable loops have infinite settling, residual vibration and overshoot;
+    a run that diverges also infinite peak voltage (never NaN).
     """
     import xarray as xr
 
