@@ -40,7 +40,7 @@ from ..bounds import bounds_hold
 from ..modes import first_eigenvalue
 from ..params import PAPER_LAMBDA1, ArmParams
 from ..resources import check_memory, check_work
-from .kernel import KERNELS, REASONS, VARIABLES, MapConfig, compute_chunk
+from .kernel import KERNELS, REASONS, VARIABLES, MapConfig, compute_chunk, resolve_kernel
 from .store import MapStore, store_paths
 
 __all__ = ["stability_map"]
@@ -98,7 +98,7 @@ def stability_map(
     progress: bool = True,
     chunk_size: int = 2048,
     check_modes: int | None = None,
-    kernel: str = "dense",
+    kernel: str = "auto",
 ) -> xr.Dataset:
     """Stability, decay rate and least-damped mode over a grid of gains.
 
@@ -132,12 +132,14 @@ def stability_map(
         Points per chunk (about). [-]
     check_modes : int, optional
         Modes of the second resolution that decides ``converged``; default 2 N. [-]
-    kernel : {'dense', 'structured'}
+    kernel : {'auto', 'dense', 'structured'}
         How each point's N-mode eigenvalues are found: batched dense ``eigvals`` of
         the closed-loop matrices, or Aberth-Ehrlich iterations on the structured loop
         function, warm-started along the chunk's grid, with a dense fallback at every
         point that fails its check (:mod:`shearopt.maps.aberth`; fast with numba
-        installed). The verdicts agree; the values to round-off. [-]
+        installed). 'auto' (default): 'structured' for maps of 2000 points or more
+        where numba is installed (it is a core dependency), else 'dense'
+        (:func:`~shearopt.maps.kernel.resolve_kernel`). The verdicts agree; the values to round-off. [-]
 
     Returns
     -------
@@ -197,6 +199,7 @@ def stability_map(
 
     sizes = [a.size for _, a in dims]
     n_points = int(np.prod(sizes))
+    kernel = resolve_kernel(kernel, n_points)
     n_vars = len(VARIABLES) + 2
     _check_size(
         n_points, ks.size * k1s.size * k2s.size, n_modes, chunk_size, executor, store, nc_path
