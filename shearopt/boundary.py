@@ -138,7 +138,7 @@ def stability_boundary(
     """
     if (
         not isinstance(fixed, dict)
-        or isinstance(axes, str)
+        or not isinstance(axes, (tuple, list))
         or len(axes) != 2
         or set(axes) | set(fixed) != set(_NAMES)
         or len(fixed) != 1

@@ -284,6 +284,8 @@ def delay_margin(
     True
     """
     omega_max = check.real("omega_max", omega_max, "rad s^-1", lo=0.0, lo_open=True)
+    params = check.instance("params", params, ArmParams)
+    stable = None if stable is None else check.boolean("stable", stable)
     gains = Gains.of(gains)
     p0 = params.replace(input_delay=0.0, voltage_limit=None)
     verdict = "not exponentially stable"
@@ -341,6 +343,7 @@ def high_frequency_gain(params: ArmParams, gains: Gains) -> dict[str, Any]:
     from .model import modal_damping
     from .modes import cantilever_roots
 
+    params = check.instance("params", params, ArmParams)
     p0 = params.replace(input_delay=0.0, voltage_limit=None)
     gains = Gains.of(gains)
     n_top = 20000 if p0.damping_ratio == 0 else 3000  # the modal sum costs O(n) per point

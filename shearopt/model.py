@@ -43,6 +43,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _validate as check
 from .linear import LinearModel
 from .modes import ModeSet, cantilever_modes, static_deflection
 from .params import ArmParams, Gains
@@ -323,8 +324,8 @@ class ModalModel:
         return arr
 
     def _point(self, x0: object, u0: object) -> tuple[NDArray[Any], NDArray[Any]]:
-        z = np.zeros(self.n_states) if x0 is None else np.asarray(x0, dtype=float)
-        u = np.zeros(3) if u0 is None else np.asarray(u0, dtype=float)
+        z = np.zeros(self.n_states) if x0 is None else check.array("x0", x0, "SI, see state_names")
+        u = np.zeros(3) if u0 is None else check.array("u0", u0, "m, m s^-1, m s^-2")
         if z.shape != (self.n_states,) or not np.all(np.isfinite(z)):
             raise ValueError(f"x0 must be {self.n_states} finite state values (see state_names)")
         if u.shape != (3,) or not np.all(np.isfinite(u)):

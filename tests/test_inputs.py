@@ -9,8 +9,7 @@ negative sizes, 2-d arrays and wrong-length tuples.
 
 A wrong *type* raises ``shearopt._validate.InputTypeError``, a TypeError and a
 ValueError at once, so those rows ask for TypeError; a value out of range asks for
-ValueError. Rows marked ``xfail(strict=True)`` are in modules being edited by others
-("fix in <file>"); they flip to failures (XPASS) once fixed, and the mark goes.
+ValueError.
 """
 
 from __future__ import annotations
@@ -68,10 +67,6 @@ WRONG_BOOL = {"str": "yes", "none": None, "int": 2, "list": [True]}
 def part(fn, **base):
     """``fn`` with valid arguments ``base``; a row's kwargs replace some of them."""
     return functools.partial(fn, **base)
-
-
-def fix_in(where):
-    return pytest.mark.xfail(strict=True, reason=f"fix in {where}")
 
 
 def expand(fn, name, values, exc, word=None, marks=()):
@@ -439,8 +434,7 @@ ROWS += (
 ROWS += ints(_damping, "n_modes")
 ROWS += expand(_damping, "zeta_max", {"one": 1.0}, ValueError)
 
-# ---- modules being edited by others: xfail(strict) until fixed there ------------------
-# (the probe's finding, and the one-line fix, are in the comment of each block)
+# ---- rows fixed after the probe (the finding and its one-line fix in each comment) ----
 
 
 def _lazy(module, name):
@@ -466,17 +460,15 @@ _exact = part(
     _lazy("shearopt.spectrum.exact", "exact_spectrum"), params=P, gains=G, omega_max=300.0
 )
 # exact.py: check_count = check.boolean("check_count", check_count); the same for tail
-ROWS += expand(
-    _exact, "check_count", {"str": "yes", "int": 2}, ANY, marks=fix_in("spectrum/exact.py")
-)
-ROWS += expand(_exact, "tail", {"str": "yes", "none": None}, ANY, marks=fix_in("spectrum/exact.py"))
+ROWS += expand(_exact, "check_count", {"str": "yes", "int": 2}, ANY)
+ROWS += expand(_exact, "tail", {"str": "yes", "none": None}, ANY)
 ROWS += expand(_exact, "gains", {"digits": "123"}, TypeError, "gains")
 # model.py (ModalModel._point): x0 = check.array("x0", x0, "SI"), u0 likewise
-ROWS += expand(_linearize, "x0", {"str": "a"}, ANY, marks=fix_in("model.py"))
-ROWS += expand(_linearize, "u0", {"str": "a"}, ANY, marks=fix_in("model.py"))
+ROWS += expand(_linearize, "x0", {"str": "a"}, ANY)
+ROWS += expand(_linearize, "u0", {"str": "a"}, ANY)
 _map = part(_lazy("shearopt.maps", "stability_map"), params=P, n_modes=2)
 # maps/grid.py: progress = check.boolean("progress", progress)
-ROWS += expand(_map, "progress", {"none": None, "str": "yes"}, ANY, marks=fix_in("maps/grid.py"))
+ROWS += expand(_map, "progress", {"none": None, "str": "yes"}, ANY)
 _labelled = part(
     _lazy("shearopt.maps.labelled", "exact_stable_map"),
     params=P,
@@ -502,8 +494,7 @@ _boundary = part(
 )
 # boundary.py: fixed values check.real(name, val, _UNITS[name]); axes a tuple of two
 # names; omega_max = check.real(..., positive=True); n_omega = check.integer(..., lo=2)
-_bd = fix_in("boundary.py")
-ROWS += expand(_boundary, "axes", {"none": None}, ANY, marks=_bd)
+ROWS += expand(_boundary, "axes", {"none": None}, ANY)
 # fixed in boundary.py meanwhile (uncommitted there when these rows were written)
 ROWS += expand(_boundary, "fixed", {"str_value": {"k2": "0.5"}}, ANY, "k2")
 ROWS += expand(_boundary, "fixed", {"none": None}, ANY)
@@ -514,9 +505,9 @@ _margin = part(_lazy("shearopt.delay", "delay_margin"), params=_pd, gains=G, ome
 _hf = part(_lazy("shearopt.delay", "high_frequency_gain"), params=_pd, gains=G)
 # delay.py: check.instance("params", params, ArmParams) in both; stable = None or
 # check.boolean("stable", stable)
-ROWS += expand(_margin, "params", {"none": None}, ANY, marks=fix_in("delay.py"))
-ROWS += expand(_margin, "stable", {"str": "yes", "int": 2}, ANY, marks=fix_in("delay.py"))
-ROWS += expand(_hf, "params", {"none": None, "str": "x"}, ANY, marks=fix_in("delay.py"))
+ROWS += expand(_margin, "params", {"none": None}, ANY)
+ROWS += expand(_margin, "stable", {"str": "yes", "int": 2}, ANY)
+ROWS += expand(_hf, "params", {"none": None, "str": "x"}, ANY)
 
 
 # ---- simulations ----------------------------------------------------------------------

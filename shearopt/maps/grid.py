@@ -158,6 +158,7 @@ def stability_map(
     chunk_size = check.integer("chunk_size", chunk_size, lo=1, hi=10_000_000)
     residual = check.flag("residual", residual)
     delay = check.flag("delay", delay)
+    progress = check.boolean("progress", progress)
     kernel = check.choice("kernel", kernel, KERNELS)
     ks = check.axis("k", k, "V m^2", max_size=MAX_AXIS)
     k1s = check.axis("k1", k1, "V m^-1", max_size=MAX_AXIS)

@@ -520,6 +520,8 @@ def exact_spectrum(
     'exponentially stable'
     """
     omega_max = check.real("omega_max", omega_max, "rad s^-1", lo=0.0, lo_open=True)
+    check_count = check.boolean("check_count", check_count)
+    tail = check.boolean("tail", tail)
     rtol = check.real("rtol", rtol, "-", lo=0.0, lo_open=True)
     if not isinstance(params, ArmParams):
         raise ValueError("params must be an ArmParams")
