@@ -82,7 +82,7 @@ def _kernel() -> str:
     from shearopt.maps.kernel import MapConfig, _eigvals
 
     if not numba_available():
-        return '- Structured map kernel: numba not installed (`pip install ".[fast]"`).'
+        return "- Structured map kernel: numba not installed (`pip install numba`)."
     out = []
     for n in (12, 32):
         cfg = MapConfig(ArmParams.paper(), n, True, None, False, kernel="structured")
@@ -98,6 +98,36 @@ def _kernel() -> str:
         "- Structured map kernel (Aberth-Ehrlich with continuation, numba) against batched "
         f"dense eigvals on the same 2000 continuous-loop points: {', '.join(out)} "
         "(`python benchmarks/bench_kernel.py` for every N, sampled loops and python-control)."
+    )
+
+
+def _map_end_to_end() -> str:
+    """The default map end to end against the dense floor on the same 10^4 points
+    (``benchmarks/bench_maps.py``: its function, one BLAS thread)."""
+    from threadpoolctl import threadpool_limits
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        spec = importlib.util.spec_from_file_location(
+            "bench_maps", ROOT / "benchmarks" / "bench_maps.py"
+        )
+        assert spec is not None and spec.loader is not None
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        out = []
+        with threadpool_limits(1):
+            for n in (12, 32):
+                rows = dict(mod.end_to_end(n, 100, False))
+                floor = rows["np.linalg.eigvals on the prebuilt stack"]
+                auto = rows["stability_map(kernel='auto')"] / floor
+                dense = rows["stability_map(kernel='dense')"] / floor
+                out.append(f"N = {n}: {auto:.1f}x (`kernel='dense'`: {dense:.2f}x)")
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    return (
+        "- `stability_map` end to end (roots, 2N check, tail law, verdict; default kernel) "
+        f"against `np.linalg.eigvals` alone on the same 10^4 points' matrices: {', '.join(out)} "
+        "(`python benchmarks/bench_maps.py`)."
     )
 
 
@@ -140,6 +170,7 @@ def measure(study_dir: Path, tests: bool, python: str = sys.executable) -> list[
         f"3): {lab:.2f} s, {1e6 / lab / floor:.0f}x the dense-eigvals floor per point "
         f"(N = 12: {floor:.0f} points/s).",
         kern,
+        _map_end_to_end(),
         "- Motion design of the 0.1 m move, 8 ms loop, gauges, 1 % damping, |V| <= 10 V "
         "(2 % tip settling; design model N = 12, certified = LMI at N and 2N and the FEM loop):",
         "",
