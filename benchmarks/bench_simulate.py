@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 from shearopt import ArmParams, Gains, ModalModel
 from shearopt.references import Circle
 from shearopt.sampled import held_plant
-from shearopt.simulate import simulate, simulate_xy
+from shearopt.simulation import simulate, simulate_xy
 
 
 def main() -> int:

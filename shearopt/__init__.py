@@ -12,12 +12,14 @@ the effective velocity gain of the paper's (16) is ``servo_gain * k``.
 """
 
 from .bounds import BoundsReport, paper_bounds
-from .exact import ExactSpectrum, characteristic_function, eigenfunction, exact_spectrum
 from .linear import DiscreteModel, LinearModel
 from .model import ModalModel
 from .modes import ModeSet, cantilever_modes, cantilever_roots, first_eigenvalue, static_deflection
 from .params import PAPER_LAMBDA1, ArmParams, Gains
+from .spectrum.characteristic import characteristic_function, eigenfunction
+from .spectrum.exact import exact_spectrum
 from .spectrum.result import Spectrum
+from .spectrum.result import Spectrum as ExactSpectrum
 
 __version__ = "0.2.0"
 
@@ -27,7 +29,7 @@ _LAZY = {
     "stability_map": ("maps", "stability_map"),
     "MapConfig": ("maps", "MapConfig"),
     "exact_stable_map": ("maps.labelled", "exact_stable_map"),
-    "simulate": ("simulate", "simulate"),
+    "simulate": ("simulation", "simulate"),
     "SetPoint": ("references", "SetPoint"),
     "claims": ("validate", "claims"),
     "sampled_loop": ("sampled", "sampled_loop"),
@@ -42,11 +44,18 @@ _LAZY = {
 
 def __getattr__(name: str) -> object:
     if name in _LAZY:
-        import importlib
+        import importlib  # the lazy exports: heavy stages on first use
 
         mod, attr = _LAZY[name]
-        return getattr(importlib.import_module(f".{mod}", __name__), attr)
+        value = getattr(importlib.import_module(f".{mod}", __name__), attr)
+        globals()[name] = value  # looked up once; a later submodule import cannot shadow it
+        return value
     raise AttributeError(f"module 'shearopt' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """Every exported name (the lazy ones too), and the module's own."""
+    return sorted(set(globals()) | set(__all__))
 
 
 __all__ = [

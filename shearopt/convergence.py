@@ -9,9 +9,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _validate as check
-from .exact import exact_spectrum
 from .model import ModalModel
 from .params import ArmParams, Gains
+from .spectrum.exact import exact_spectrum
 
 __all__ = ["modal_convergence", "ConvergenceTable", "fit_order"]
 

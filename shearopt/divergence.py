@@ -1,5 +1,5 @@
 """The divergence policy of every simulation (issue 21: no silent wrong answer), in one
-place below the simulators that apply it: :func:`shearopt.simulate.simulate`,
+place below the simulators that apply it: :func:`shearopt.simulation.simulate`,
 :meth:`shearopt.fem.FEMModel.simulate` and
 :meth:`shearopt.design.batched.BatchedLoop.simulate`.
 

@@ -1,14 +1,12 @@
 """The exact spectrum of the closed-loop PDE (0.1.0 path; the code lives in
 :mod:`shearopt.spectrum`: the characteristic function in ``characteristic``, the
-proven-complete root finder in ``exact``, the asymptotic laws in ``asymptotics``)."""
+proven-complete root finder in ``exact``, the asymptotic laws in ``asymptotics``). It
+re-exports public names only; the pieces of the characteristic function are
+``shearopt.spectrum.characteristic.F_exponential``, ``F_krylov``, ``F_scaled``, ``Loop``."""
 
 from __future__ import annotations
 
 from .spectrum.asymptotics import fast_real_estimate
-from .spectrum.characteristic import F_exponential as _F_exponential
-from .spectrum.characteristic import F_krylov as _F_krylov
-from .spectrum.characteristic import F_scaled as _F_scaled
-from .spectrum.characteristic import Loop as _Loop
 from .spectrum.characteristic import characteristic_function, eigenfunction
 from .spectrum.exact import exact_spectrum
 from .spectrum.result import Spectrum as ExactSpectrum
@@ -19,8 +17,4 @@ __all__ = [
     "ExactSpectrum",
     "eigenfunction",
     "fast_real_estimate",
-    "_F_exponential",
-    "_F_krylov",
-    "_F_scaled",
-    "_Loop",
 ]

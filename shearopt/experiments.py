@@ -24,7 +24,7 @@ from typing import Any
 from .model import ModalModel
 from .params import ArmParams, Gains
 from .references import Astroid, Circle, SetPoint
-from .simulate import Response, ResponseXY, simulate, simulate_xy
+from .simulation import Response, ResponseXY, simulate, simulate_xy
 
 __all__ = ["ModelConfig", "EXPERIMENT", "IDEAL", "set_point_runs", "circle_runs", "astroid_runs"]
 

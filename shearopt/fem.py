@@ -105,8 +105,8 @@ class FEMResponse:
     rate x_tt w_t'''(0) [m^-1 s^-3] (the identity dE/dt = x_tt y_t'(root)).
 
     ``diverged``, ``unstable`` and ``diverged_at`` [s] as in
-    :class:`shearopt.simulate.Response` (the divergence policy of
-    :mod:`shearopt.simulate`): a diverged response stops before ``diverged_at``."""
+    :class:`shearopt.simulation.Response` (the divergence policy of
+    :mod:`shearopt.simulation`): a diverged response stops before ``diverged_at``."""
 
     t: NDArray[Any]
     x: NDArray[Any]
@@ -646,7 +646,7 @@ def fem_held_plant(fem: FEMModel) -> Any:
     samples the cart velocity is held (x_tt = 0: the sensors read a . eta plus the
     drag term gamma d v); at a sample it jumps to c V and the arm gets the impulse
     eta_t -> eta_t - Phi^T f (c V - v) (and the Kelvin-Voigt filter of the rigid load
-    z -> z + (c V - v) / eta). Lets :func:`shearopt.simulate.simulate` re-run a
+    z -> z + (c V - v) / eta). Lets :func:`shearopt.simulation.simulate` re-run a
     digital design on the independent discretization."""
     from .sampled import HeldPlant
 

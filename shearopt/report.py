@@ -57,8 +57,8 @@ def _f(x: Any, fmt: str = ".4g") -> str:
 
 def section_spectrum(out: Path, quick: bool) -> Section:
     from .convergence import modal_convergence
-    from .exact import exact_spectrum
     from .model import ModalModel
+    from .spectrum.exact import exact_spectrum
 
     p, g = ArmParams.paper(), Gains.paper_set_point()
     sp = exact_spectrum(p, g, omega_max=1e4)

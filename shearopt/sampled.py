@@ -703,7 +703,7 @@ def held_loop_matrices(
 ) -> NDArray[Any]:
     """The one-period map of the simulated digital loop (saturation off, reference and
     noise zero) for P candidates, shape (P, n, n): the recursion of
-    :func:`shearopt.simulate.simulate` and :class:`shearopt.design.batched.BatchedLoop`
+    :func:`shearopt.simulation.simulate` and :class:`shearopt.design.batched.BatchedLoop`
     applied to the unit vectors of its state [xi, s1, s2, f1, f2, V_{j-1} ..
     V_{j-m-1}] (plant state, the shear filter's past inputs and outputs, the buffered
     commands). Its spectral radius decides whether a simulation grows. [-]

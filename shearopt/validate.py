@@ -49,7 +49,7 @@ def _beam_decay(sp: Any) -> float:
 
 
 def claim1(quick: bool) -> Claim:
-    from .exact import exact_spectrum
+    from .spectrum.exact import exact_spectrum
 
     ks = [0.01, 0.1, 1.0, 10.0, 30.0, 100.0] if not quick else [0.01, 1.0, 100.0]
     rates, limits = {}, {}
@@ -109,8 +109,8 @@ def claim1(quick: bool) -> Claim:
 
 
 def claim2(quick: bool) -> Claim:
-    from .exact import exact_spectrum
     from .sampled import sampled_loop
+    from .spectrum.exact import exact_spectrum
 
     ps = PAPER.replace(controller="strain")
     pos = exact_spectrum(ps, Gains(0.1, 0.0, 0.0), omega_max=3000.0)
@@ -141,7 +141,7 @@ def claim2(quick: bool) -> Claim:
 
 
 def claim3(quick: bool) -> Claim:
-    from .simulate import simulate
+    from .simulation import simulate
 
     a = simulate(PAPER, Gains(0.85, **PI), 0.1, 3.0)
     b = simulate(PAPER, Gains(0.0, **PI), 0.1, 3.0)
@@ -230,7 +230,7 @@ def claim5(quick: bool) -> Claim:
 
 
 def claim6(quick: bool) -> Claim:
-    from .exact import exact_spectrum
+    from .spectrum.exact import exact_spectrum
 
     mus = [0.0, 0.5, 1.0, 2.0, 5.0] if not quick else [0.0, 1.0]
     res = {}
@@ -261,7 +261,7 @@ def claim6(quick: bool) -> Claim:
 
 
 def claim7(quick: bool) -> Claim:
-    from .exact import exact_spectrum
+    from .spectrum.exact import exact_spectrum
 
     tau = 0.01
     pt = PAPER.replace(motor="torque", motor_lag=tau)
@@ -335,7 +335,8 @@ def claim8(quick: bool) -> Claim:
 
 
 def claim9(quick: bool) -> Claim:
-    from .exact import eigenfunction, exact_spectrum
+    from .spectrum.characteristic import eigenfunction
+    from .spectrum.exact import exact_spectrum
 
     g = Gains(0.85, 0.0, 0.0)
     sp = exact_spectrum(PAPER, g, omega_max=600.0)
@@ -414,9 +415,9 @@ def claim10(quick: bool) -> Claim:
 def fem_energy_check(n_elements: int = 64, t_final: float = 2.0) -> dict[str, float]:
     """FEM free response of (4) from a smooth compatible deflection: energy lost against
     the integrated boundary rate, and the decay rate of E(t) against 2 Re(lambda_1)."""
-    from .exact import exact_spectrum
     from .fem import FEMModel
     from .references import SetPoint
+    from .spectrum.exact import exact_spectrum
 
     g = Gains(0.85, 0.0, 0.0)
     fem = FEMModel(PAPER, n_elements)
@@ -438,10 +439,10 @@ def fem_validation(n_elements: Any = (8, 16, 32, 64)) -> dict[str, Any]:
     """FEM eigenvalues against the exact spectrum as the mesh is refined (with the
     fitted order), and the FEM set-point response against the modal model's."""
     from .convergence import fit_order
-    from .exact import exact_spectrum
     from .fem import FEMModel
     from .references import SetPoint
-    from .simulate import simulate
+    from .simulation import simulate
+    from .spectrum.exact import exact_spectrum
 
     g = Gains.paper_set_point()
     ex = exact_spectrum(PAPER, g, omega_max=2000.0).oscillatory(3)

@@ -29,7 +29,7 @@ import numpy as np
 import shearopt as so
 from shearopt.maps import stability_map
 from shearopt.plotting import plot_map_slice, plot_responses
-from shearopt.simulate import simulate
+from shearopt.simulation import simulate
 
 params = so.ArmParams.paper().replace(damping_ratio=0.01)
 gains = so.Gains(k=0.85, k1=79.2, k2=0.5)

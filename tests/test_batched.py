@@ -1,6 +1,6 @@
 """The batched candidate simulator of the motion design (shearopt.design.batched).
 
-Oracle: shearopt.simulate.simulate, the single-run simulator (its own sampled-loop
+Oracle: shearopt.simulation.simulate, the single-run simulator (its own sampled-loop
 recursion in simulate._sampled), on the same T/16 output grid, candidate by candidate:
 the same drives, integer and fractional computation delays, the saturation and the
 digital shear filter. The batched run may only reorder floating-point sums.
@@ -15,7 +15,7 @@ from shearopt.design.batched import BatchedLoop
 from shearopt.design.filter import ShearFilter
 from shearopt.params import ArmParams, Gains
 from shearopt.references import SetPoint
-from shearopt.simulate import simulate
+from shearopt.simulation import simulate
 
 T = 0.008
 BASE = ArmParams.paper().replace(damping_ratio=0.01, voltage_limit=10.0)

@@ -18,7 +18,7 @@ from shearopt.fem import FEMModel
 from shearopt.references import SetPoint
 from shearopt.resources import MemoryBudgetError
 from shearopt.sampled import sampled_loop
-from shearopt.simulate import simulate, simulate_xy
+from shearopt.simulation import simulate, simulate_xy
 
 P = ArmParams.paper()
 G = Gains(0.85, 79.2, 0.5)
@@ -201,7 +201,7 @@ def test_xy_and_dataset_carry_the_flags():
 
 def test_the_policy_lives_below_the_simulators():
     """shearopt.divergence imports neither simulator; the FEM applies the policy without
-    importing shearopt.simulate (it sits above the plants), and simulate uses the same
+    importing shearopt.simulation (it sits above the plants), and simulate uses the same
     definitions (one policy)."""
     import subprocess
     import sys
@@ -209,18 +209,18 @@ def test_the_policy_lives_below_the_simulators():
     code = (
         "import sys\n"
         "import shearopt.divergence\n"
-        "assert 'shearopt.simulate' not in sys.modules and 'shearopt.fem' not in sys.modules\n"
+        "assert 'shearopt.simulation' not in sys.modules and 'shearopt.fem' not in sys.modules\n"
         "from shearopt import ArmParams, Gains\n"
         "from shearopt.fem import FEMModel\n"
         "r = FEMModel(ArmParams.paper(), 4).simulate(Gains(-5, 79.2, 0.5), 0.1, 5.0,\n"
         "                                            on_divergence='flag')\n"
         "assert r.diverged and r.unstable\n"
-        "assert 'shearopt.simulate' not in sys.modules, 'fem imported simulate'\n"
+        "assert 'shearopt.simulation' not in sys.modules, 'fem imported simulate'\n"
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     import shearopt.divergence as policy
-    import shearopt.simulate as sim
+    import shearopt.simulation as sim
 
     assert sim.divergence_bound is policy.divergence_bound
     assert sim.first_divergence is policy.first_divergence

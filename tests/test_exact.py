@@ -5,7 +5,9 @@ import pytest
 from scipy.optimize import brentq
 
 from shearopt import ArmParams, Gains, characteristic_function, eigenfunction, exact_spectrum
-from shearopt.exact import _F_exponential, _F_krylov, _Loop
+from shearopt.spectrum.characteristic import F_exponential as _F_exponential
+from shearopt.spectrum.characteristic import F_krylov as _F_krylov
+from shearopt.spectrum.characteristic import Loop as _Loop
 
 
 def test_open_loop_is_the_cantilever(paper):

@@ -8,7 +8,7 @@ from shearopt import ArmParams, Gains, exact_spectrum
 from shearopt.convergence import fit_order
 from shearopt.fem import FEMModel
 from shearopt.references import SetPoint
-from shearopt.simulate import simulate
+from shearopt.simulation import simulate
 
 
 def _lowest(ev, n=3):

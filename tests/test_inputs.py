@@ -44,7 +44,7 @@ from shearopt.references import (
     as_reference,
 )
 from shearopt.sampled import critical_damping, sampled_loop, scan_shear_gain
-from shearopt.simulate import simulate
+from shearopt.simulation import simulate
 from shearopt.spectrum.characteristic import characteristic_function, eigenfunction
 
 NAN, INF = math.nan, math.inf

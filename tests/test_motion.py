@@ -1,7 +1,7 @@
 """design_motion, MotionDesign and the sensitivity/trade-off tools.
 
 Oracles: the stored metrics come from the batched simulator (design/batched.py); they
-are re-derived by the independent time-stepping simulator (shearopt.simulate) in the
+are re-derived by the independent time-stepping simulator (shearopt.simulation) in the
 design model, in the 2N-mode model and in the Hermite FEM. The frequency-error
 convention is checked against the cantilever's closed-form frequencies
 omega_n = beta_n^2 sqrt(alpha) (beta_1 l = 1.8751, Meirovitch, Fundamentals of

@@ -15,7 +15,7 @@ from shearopt.fem import FEMModel
 from shearopt.metrics import step_info
 from shearopt.modes import cantilever_roots
 from shearopt.resources import MemoryBudgetError
-from shearopt.simulate import simulate
+from shearopt.simulation import simulate
 
 P = ArmParams.paper()
 G = Gains.paper_set_point()

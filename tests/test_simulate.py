@@ -6,7 +6,7 @@ import pytest
 from shearopt import Gains, cantilever_modes
 from shearopt.metrics import step_info
 from shearopt.references import Astroid, Circle, FunctionReference, SampledReference, SetPoint
-from shearopt.simulate import simulate, simulate_xy
+from shearopt.simulation import simulate, simulate_xy
 
 from .test_model import hand_A
 

@@ -6,14 +6,14 @@ candidate; what differs per candidate (gains, the shear filter, the reference) i
 batch dimension. One period is a few matrix products of shape (P, n), so P
 candidates cost about as much as a handful of ``simulate`` calls, and the outputs
 between samples (T / n_sub) come from the same products. The recursion is the one of
-:func:`shearopt.simulate.simulate` (measure at t_j, hold V on [t_j, t_j + T), the
+:func:`shearopt.simulation.simulate` (measure at t_j, hold V on [t_j, t_j + T), the
 integral as the controller's running sum, the computation delay, the saturation), so
 a candidate's responses equal ``simulate`` on it (``tests/test_batched.py``).
 
 The digital shear filter F(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2) acts
 on the sampled sensor signal before the gain k (scipy.signal's convention).
 
-Divergence: the policy of :mod:`shearopt.simulate`, per candidate. A candidate whose
+Divergence: the policy of :mod:`shearopt.simulation`, per candidate. A candidate whose
 tip or cart leaves 1e3 (max |r| + l) [m], or turns non-finite, is marked ``diverged``
 with its ``diverged_at`` [s] (inf: did not diverge); its outputs from there on are NaN
 (no value) and its state is reset so that it cannot overflow, which leaves the other
@@ -30,10 +30,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..divergence import ON_DIVERGENCE, divergence_message, sampled_growth
+from ..divergence import divergence_bound as _bound
 from ..params import ArmParams
 from ..sampled import HeldPlant, held_loop_matrices, held_plant, split_delay
-from ..simulate import ON_DIVERGENCE, divergence_message, sampled_growth
-from ..simulate import divergence_bound as _bound
 
 __all__ = ["BatchedLoop", "step_metrics"]
 

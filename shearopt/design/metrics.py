@@ -3,7 +3,7 @@ too), settling times and overshoots relative to the move (correct for negative m
 peak voltage, spectral radius of the vibration modes and of the whole loop.
 
 Two implementations that must agree (``tests/test_design.py``): :func:`design_metrics`
-re-runs :func:`shearopt.simulate.simulate` for one candidate (the reference), and
+re-runs :func:`shearopt.simulation.simulate` for one candidate (the reference), and
 :func:`batch_metrics` runs many at once (:mod:`shearopt.design.batched`).
 
 Settling (python-control's step_info definition): the first output time after the
@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..params import ArmParams, Gains
 from ..sampled import SampledLoop, sampled_loop
-from ..simulate import simulate
+from ..simulation import simulate
 from .batched import BatchedLoop, step_metrics
 from .filter import ShearFilter, filtered_closed_loop, filtered_closed_loops
 from .spec import DesignSpec
