@@ -179,3 +179,40 @@ def test_exact_map_command_and_negative_axis_values(tmp_path, capsys):
         == 2
     )
     assert "--var stable" in capsys.readouterr().err
+
+
+def _strict_json(text):
+    """json.loads that refuses Infinity and NaN, as RFC 8259 parsers do."""
+
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["delay", "--json"],  # tau* = 0 and limsup |L| = inf at the paper's ideal servo
+        ["delay", "--json", "--k", "0"],  # no crossing frequency (NaN)
+        ["bounds", "--json"],
+        ["spectrum", "--json", "--omega-max", "300", "--input-delay", "0.001"],
+    ],
+)
+def test_json_output_is_strict(argv, capsys):
+    """Every --json output parses as strict JSON: infinities are the strings 'inf' and
+    '-inf', NaN is null (0.2.0's 'delay --json' printed Infinity)."""
+    assert main(argv) == 0
+    out = _strict_json(capsys.readouterr().out)
+    if argv[0] == "delay" and "--k" not in argv:
+        assert out["high_frequency_loop_gain"] == "inf"
+    if "--k" in argv:
+        assert out["crossing_frequency_rad_s"] is None
+
+
+def test_delay_refuses_an_input_delay_it_would_ignore(capsys):
+    """tau* is measured from the delay-free loop: a given --input-delay changed nothing
+    in 0.2.0; now it is refused with one line (exit 2)."""
+    assert main(["delay", "--input-delay", "0.001"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--input-delay" in err[0]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from . import options as o
@@ -25,7 +24,7 @@ def run(ns: argparse.Namespace) -> int:
     params, gains = o.params_of(ns), o.gains_of(ns)
     rep = paper_bounds(params, gains)
     if ns.json:
-        print(json.dumps(rep.to_dict(), indent=2))
+        print(o.dumps(rep.to_dict(), indent=2))
         return 0
     print(f"paper conditions (17)-(18) at k={gains.k:g}, k1={gains.k1:g}, k2={gains.k2:g}")
     print(

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from . import options as o
@@ -29,6 +28,14 @@ def run(ns: argparse.Namespace) -> int:
     from ..delay import delay_margin, high_frequency_gain
 
     params, gains = o.params_of(ns), o.gains_of(ns)
+    if params.input_delay != 0:
+        # the margin is the delay tau* at which the delay-free loop first loses
+        # stability: a given delay is no input of it (0.2.0 took the option and ignored it)
+        raise ValueError(
+            "--input-delay is not used by 'delay': tau* is measured from the delay-free "
+            "loop; compare --input-delay with the tau* it prints, or use 'shearopt spectrum "
+            "--input-delay' for the spectrum with that delay"
+        )
     dm = delay_margin(params, gains, omega_max=ns.omega_max)
     hf = high_frequency_gain(params, gains)
     out = {
@@ -40,7 +47,7 @@ def run(ns: argparse.Namespace) -> int:
         "robust_to_small_delays": bool(hf["limsup"] < 1.0) and dm.margin > 0,
     }
     if ns.json:
-        print(json.dumps(out, indent=1, default=str))
+        print(o.dumps(out, indent=1))
         return 0
     print(f"gains k = {gains.k:g} V m^2, k1 = {gains.k1:g} V/m, k2 = {gains.k2:g} V/(m s)")
     print(f"limsup |L(i omega)| = {hf['limsup']:.4g} (robust to small delays iff < 1)")

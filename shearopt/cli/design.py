@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from .._atomic import atomic_write_text
@@ -107,7 +106,7 @@ def run(ns: argparse.Namespace) -> int:
         "png": str(png),
     }
     if ns.json:
-        print(json.dumps(summary, indent=1, default=str))
+        print(o.dumps(summary, indent=1))
     else:
         g = des.gains
         print(

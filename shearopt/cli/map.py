@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 import numpy as np
@@ -97,7 +96,7 @@ def run(ns: argparse.Namespace) -> int:
         "png": None if png is None else str(png),
     }
     if ns.json:
-        print(json.dumps(summary, indent=1))
+        print(o.dumps(summary, indent=1))
     else:
         print(
             f"{n_st} of {n} points exponentially stable ({n_conv} converged in N); wrote {nc}"
@@ -149,7 +148,7 @@ def _exact(params: Any, k: Any, k1: Any, k2: Any, ns: argparse.Namespace, out: A
         "png": str(png),
     }
     if ns.json:
-        print(json.dumps(summary, indent=1))
+        print(o.dumps(summary, indent=1))
     else:
         print(
             f"{n_st} of {n} points exponentially stable (exact PDE, {ds.attrs['regions']} regions, "

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import sys
 from collections.abc import Callable
@@ -17,7 +18,51 @@ import numpy as np
 
 from ..params import ArmParams, Gains
 
-__all__ = ["Parser", "add_arm", "add_gains", "params_of", "gains_of", "number", "integer", "axis"]
+__all__ = [
+    "Parser",
+    "add_arm",
+    "add_gains",
+    "params_of",
+    "gains_of",
+    "number",
+    "integer",
+    "axis",
+    "dumps",
+]
+
+
+def _strict(obj: Any) -> Any:
+    """obj with every non-finite float replaced: +-inf -> "inf"/"-inf", NaN -> None."""
+    if isinstance(obj, dict):
+        return {str(k): _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        if math.isnan(v):
+            return None
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return v
+    if isinstance(obj, np.ndarray):
+        return _strict(obj.tolist())
+    if isinstance(obj, complex):
+        return [_strict(obj.real), _strict(obj.imag)]
+    if obj is None or isinstance(obj, str):
+        return obj
+    return str(obj)
+
+
+def dumps(obj: Any, indent: int = 1) -> str:
+    """Strict JSON (RFC 8259) of a command's result: an infinite value is the string
+    "inf" or "-inf", a NaN is null (Python's json would write Infinity and NaN, which
+    JSON parsers refuse); numpy scalars and arrays become numbers and lists, other
+    objects their str()."""
+    return json.dumps(_strict(obj), indent=indent, allow_nan=False)
 
 
 class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):

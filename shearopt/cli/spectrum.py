@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 import numpy as np
@@ -72,7 +71,7 @@ def run(ns: argparse.Namespace) -> int:
             }
         )
     if ns.json:
-        print(json.dumps({**sp.to_dict(), "listed": rows}, indent=1, default=str))
+        print(o.dumps({**sp.to_dict(), "listed": rows}, indent=1))
         return 0
     region = ""
     if sp.region is not None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from . import options as o
@@ -23,7 +22,7 @@ def run(ns: argparse.Namespace) -> int:
 
     cl = claims(quick=ns.quick)
     if ns.json:
-        print(json.dumps([c.to_dict() for c in cl], indent=1, default=float))
+        print(o.dumps([c.to_dict() for c in cl], indent=1))
         return 0
     for c in cl:
         print(f"{c.number}. {c.claim} [{c.where}]")
