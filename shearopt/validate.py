@@ -102,7 +102,7 @@ def claim1(quick: bool) -> Claim:
         f"{-rates[ks[0]]:.3g} 1/s at k = {ks[0]} and {-rates[ks[-1]]:.3g} 1/s at k = {ks[-1]}: "
         f"{shape} (best of the scan: k = {best}, {-rates[best]:.3g} 1/s). It does NOT hold with a "
         f"drive lag: Re lambda_n = -2 c k / (sqrt(alpha) tau^2 l omega_n) -> 0, so the decay rate "
-        f"is {drives['lag 2 ms']['decay_rate']:.3g} (every mode decays, not exponentially); with a "
+        f"is {drives['lag 2 ms']['decay_rate'] + 0.0:.3g} 1/s (every mode decays, not exponentially); with a "
         "torque drive shear feedback gives no damping at all. The cart position itself is only "
         "marginal (two zero eigenvalues): (4) stabilises w, not x.",
     )

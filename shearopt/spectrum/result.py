@@ -194,10 +194,13 @@ class Spectrum:
     def verdict_line(self) -> str:
         """One line: the verdict with the decay rate and the tail law."""
         tail = f"; high modes: {self.tail.sentence}" if self.tail is not None else ""
-        return (
-            f"verdict: {self.verdict} (decay rate {self.decay_rate:.6g} 1/s, "
-            f"abscissa of the resolved values {self.abscissa:.6g} 1/s{tail})"
-        )
+        rate = self.decay_rate + 0.0  # + 0.0: no '-0'
+        if rate > 0:
+            head = f"decay rate {rate:.6g} 1/s"
+        else:  # no decay: say how the whole spectrum grows, not a negative 'decay rate'
+            sup = "+inf" if rate == -float("inf") else f"{-rate + 0.0:.6g} 1/s"
+            head = f"no exponential decay: sup Re lambda = {sup} over the PDE's spectrum"
+        return f"verdict: {self.verdict} ({head}, abscissa of the resolved values {self.abscissa:.6g} 1/s{tail})"
 
     # -- export -----------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
