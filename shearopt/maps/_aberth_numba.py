@@ -13,10 +13,8 @@ from numpy.typing import NDArray
 Array = NDArray[Any]
 
 
-def _newton_tol() -> float:
-    from .aberth import NEWTON_TOL
-
-    return NEWTON_TOL
+#: a root's last Newton correction must be below this, relative (with x_floor). [-]
+NEWTON_TOL = 1e-10
 
 
 def run_numba(
@@ -46,7 +44,7 @@ def run_numba(
         lp.floor,
         sep,
         lp.floor if lp.kind == 0 else 0.0,
-        _newton_tol(),
+        NEWTON_TOL,
         lp.om,
         lp.b,
         lp.w,

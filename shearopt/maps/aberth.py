@@ -31,7 +31,7 @@ zero). Writing N as D / (D sum + D') keeps it finite where D vanishes. Near a
 high mode the root r sits next to its pole p; D is then evaluated to an absolute
 error ~ eps |Pd| and D' ~ |Pd| / |r - p|, so the root is found to ~ eps |r - p|
 (a dense solver on the diagonally scaled matrices of norm 1e4-1e14 gives
-~ eps ||A||; the scaling in :func:`shearopt.maps.kernel.prepare` is a similarity
+~ eps ||A||; the scaling in :func:`shearopt.maps.config.prepare` is a similarity
 and leaves the roots unchanged, this kernel never forms a matrix).
 
 Continuation. The points of a chunk are a C-ordered rectangle of the grid
@@ -74,7 +74,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..structure import ContinuousLoop, SampledLoopFunction
-from .kernel import MapConfig, _eigvals, prepare
+from ._aberth_numba import NEWTON_TOL, newton_roots, numba_kernel, run_numba
+from .config import MapConfig, _eigvals, prepare
 
 __all__ = [
     "StructuredRoots",
@@ -89,8 +90,6 @@ Array = NDArray[Any]
 #: largest number of rigid states (x, I, v, delay buffers) of a sampled loop handled
 #: by the structured kernel (a dense LU of that size per evaluation)
 MAX_RIGID = 8
-#: a root's last Newton correction must be below this, relative (with x_floor). [-]
-NEWTON_TOL = 1e-10
 #: relative tolerance of the trace (sum of roots) check. [-]
 TRACE_TOL = 1e-8
 
@@ -233,8 +232,6 @@ def newton_structured(
     lp = _loop(cfg, fine)
     if lp is None:
         return None
-    from ._aberth_numba import newton_roots
-
     x0 = np.asarray(x0, dtype=complex)
     rows = np.repeat(np.arange(x0.shape[0], dtype=np.int64), x0.shape[1])
     out = newton_roots(lp, gains, rows, x0.reshape(-1), iterations, rtol)
@@ -324,8 +321,6 @@ def continuation(gains: Array) -> Array:
 
 def numba_available() -> bool:
     """numba is importable (the fast backend)."""
-    from ._aberth_numba import numba_kernel
-
     return numba_kernel() is not None
 
 
@@ -381,8 +376,6 @@ def structured_roots(
     z0 = np.zeros((P, lp.n), dtype=complex)
     seed_ev, _ = _eigvals(cfg, g[seeds])
     z0[seeds] = seed_ev
-    from ._aberth_numba import numba_kernel, run_numba
-
     nb = numba_kernel() if backend != "numpy" else None
     if backend == "numba" and nb is None:
         raise ValueError("backend='numba' needs numba installed (pip install numba)")

@@ -40,7 +40,8 @@ from ..bounds import bounds_hold
 from ..modes import first_eigenvalue
 from ..params import PAPER_LAMBDA1, ArmParams
 from ..resources import check_memory, check_work
-from .kernel import KERNELS, REASONS, VARIABLES, MapConfig, compute_chunk, resolve_kernel
+from .config import KERNELS, MapConfig, resolve_kernel
+from .kernel import REASONS, VARIABLES, compute_chunk
 from .store import MapStore, store_paths
 
 __all__ = ["stability_map"]
@@ -139,7 +140,7 @@ def stability_map(
         point that fails its check (:mod:`shearopt.maps.aberth`; fast with numba
         installed). 'auto' (default): 'structured' for maps of 2000 points or more
         where numba is installed (it is a core dependency), else 'dense'
-        (:func:`~shearopt.maps.kernel.resolve_kernel`). The verdicts agree; the values to round-off. [-]
+        (:func:`~shearopt.maps.config.resolve_kernel`). The verdicts agree; the values to round-off. [-]
 
     Returns
     -------

@@ -40,7 +40,6 @@ pole and resolved against the 2N loop's poles (:func:`_decoupled`).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from functools import lru_cache
 from typing import Any
@@ -48,40 +47,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import ModalModel, modal_damping
 from ..params import ArmParams, Gains
-from ..sampled import sampled_loop
-from ..structure import ContinuousLoop, SampledLoopFunction, newton_batch
+from ..spectrum.asymptotics import tail_sups
+from ..spectrum.characteristic import Loop
+from ..spectrum.discrete import pde_tail
+from ..structure import newton_batch
+from .aberth import newton_structured, structured_roots
+from .config import (
+    MapConfig,
+    _eigvals,
+    _Prepared,
+    prepare,
+)
 
-__all__ = ["MapConfig", "compute_chunk", "map_point", "resolve_kernel", "VARIABLES", "REASONS"]
-
-#: root kernels of MapConfig.kernel; "auto" is "structured" where numba is installed
-#: (a core dependency: the compiled Aberth-Ehrlich kernel), else "dense"
-KERNELS = ("auto", "dense", "structured")
-
-
-#: 'auto' takes the structured kernel from this many points of a map on: loading the
-#: compiled kernel from numba's cache costs about 1 s per process (importing numba),
-#: which the kernel's 250-900 us per point saved over dense eigvals (N = 16-32, the
-#: docstring of shearopt.maps.grid._estimate) pays back at a few thousand points
-AUTO_MIN_POINTS = 2000
-
-
-def resolve_kernel(kernel: str, n_points: int | None = None) -> str:
-    """The root kernel ``kernel`` names. 'auto' -> 'structured' where numba is installed
-    (a core dependency; 3-8x the dense floor end to end, ``benchmarks/bench_maps.py``)
-    and the map has at least AUTO_MIN_POINTS points (``n_points``; None: any size),
-    else 'dense' (the numpy backend of the structured kernel is slower than dense
-    eigvals). The rule depends only on the map, so a resumed store resolves it the
-    same way."""
-    if kernel != "auto":
-        return kernel
-    if n_points is not None and n_points < AUTO_MIN_POINTS:
-        return "dense"
-    import importlib.util
-
-    return "structured" if importlib.util.find_spec("numba") is not None else "dense"
-
+__all__ = ["MapConfig", "compute_chunk", "map_point", "VARIABLES", "REASONS"]
 
 #: Absolute decay-rate tolerance of ``stable``. [s^-1]
 TOLERANCE = 1e-9
@@ -106,81 +85,6 @@ VARIABLES: dict[str, tuple[str, Any]] = {
     "omega_least": ("f8", np.nan),
     "reason": ("i1", 2),
 }
-
-
-@dataclasses.dataclass(frozen=True)
-class MapConfig:
-    """What is held fixed over one block of the map (hashable; cached per worker)."""
-
-    params: ArmParams
-    n_modes: int
-    residual: bool
-    sample_time: float | None
-    delay: bool
-    check_modes: int | None = None  # second resolution (default 2 N)
-    drift_tol: float = 1e-6
-    #: how the N-mode eigenvalues are found: "dense" (batched eigvals of the closed-loop
-    #: matrices) or "structured" (Aberth-Ehrlich on the loop function with continuation
-    #: over the chunk and a dense fallback per point, :mod:`shearopt.maps.aberth`)
-    kernel: str = "dense"
-
-    def __post_init__(self) -> None:
-        if self.kernel not in KERNELS:
-            raise ValueError(
-                f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {self.kernel!r}"
-            )
-        object.__setattr__(self, "kernel", resolve_kernel(self.kernel))
-
-    @property
-    def n_check(self) -> int:
-        return self.check_modes or 2 * self.n_modes
-
-
-@dataclasses.dataclass(frozen=True)
-class _Prepared:
-    m0: NDArray[Any]
-    mg: NDArray[Any]
-    mq: NDArray[Any]
-    fn: Any  # structured secular function, N modes
-    fn2: Any  # 2N modes
-    omega1: float
-    tail_rho: float  # sampled: bound of |z| of the modes beyond N
-    poles: NDArray[Any]  # open-loop poles of D_N (modal; sampled: rigid and modal too)
-    poles2: NDArray[Any]  # the same of D_2N
-
-
-@lru_cache(maxsize=32)
-def prepare(cfg: MapConfig) -> _Prepared:
-    """Gain polynomial (scaled), structured secular functions at N and 2N modes."""
-    p = cfg.params.replace(voltage_limit=None)
-    model = ModalModel(p, cfg.n_modes, residual=cfg.residual)
-    fine = ModalModel(p, cfg.n_check, residual=cfg.residual)
-    tail_rho = 1.0
-    if cfg.sample_time is None:
-        m0, mg, mq = model.gain_polynomial()
-        names = model.state_names
-        fn, fn2 = ContinuousLoop.of(model), ContinuousLoop.of(fine)
-    else:
-        T = cfg.sample_time
-        loop = sampled_loop(p, T, model=model, delay=cfg.delay)
-        loop2 = sampled_loop(p, T, model=fine, delay=cfg.delay)
-        m0, mg = loop.affine()
-        mq = np.zeros((3, 3) + m0.shape)
-        names = loop.state_names
-        fn = SampledLoopFunction.of(loop.Ad, loop.Bd, loop.Cy, loop.state_names, False)
-        fn2 = SampledLoopFunction.of(loop2.Ad, loop2.Bd, loop2.Cy, loop2.state_names, False)
-        b = modal_damping(p, fine.coef.omega[cfg.n_modes : cfg.n_check])
-        tail_rho = float(np.exp(-T * b.min() / 2)) if b.size else 1.0
-    # Diagonal scaling: lengths by l, modal q by omega (blocks read [0, omega; -omega, ...]).
-    om = model.coef.omega
-    d = np.ones(m0.shape[0])
-    for i, name in enumerate(names):
-        if name.startswith("q"):
-            d[i] = 1.0 / (om[int(name[1:]) - 1] if name[1:].isdigit() else om[-1])
-    m0s = m0 * d[None, :] / d[:, None]
-    mgs = mg * d[None, None, :] / d[None, :, None]
-    mqs = mq * d[None, None, None, :] / d[None, None, :, None]
-    return _Prepared(m0s, mgs, mqs, fn, fn2, float(om[0]), tail_rho, fn.poles(), fn2.poles())
 
 
 #: bins per decade of |k| for the tail law of many distinct shear gains (3.7 % apart)
@@ -264,9 +168,6 @@ def _tail_screen(params: ArmParams, ks: NDArray[Any], n_from: int) -> NDArray[An
     p = params.replace(voltage_limit=None)
     if not (p.input_delay == 0 and p.damping_ratio == 0) or ks.size == 0:
         return out
-    from ..spectrum.asymptotics import tail_sups
-    from ..spectrum.characteristic import Loop
-
     todo = [j for j, k in enumerate(ks.tolist()) if (p, k, n_from) not in _SCREEN_CACHE]
     if todo:
         loop = Loop.of(p, Gains(1.0, 0.0, 0.0))
@@ -296,9 +197,6 @@ def _tail_sup_many(params: ArmParams, ks: NDArray[Any], n_from: int) -> NDArray[
             todo.append(j)
     if not todo:
         return out
-    from ..spectrum.asymptotics import tail_sups
-    from ..spectrum.characteristic import Loop
-
     p = params.replace(voltage_limit=None)
     simple = p.input_delay == 0 and p.damping_ratio == 0
     if simple:
@@ -320,36 +218,8 @@ _TAIL_CACHE: dict[tuple[ArmParams, float, int], float] = {}
 @lru_cache(maxsize=4096)
 def _tail_sup(params: ArmParams, k: float, n_from: int) -> float:
     """sup Re of the PDE's high modes beyond n_from at shear gain k. [s^-1]"""
-    from ..spectrum.discrete import pde_tail
-
     t = pde_tail(params.replace(voltage_limit=None), Gains(k, 0.0, 0.0), n_from)
     return float("nan") if t is None else float(t.sup_beyond)
-
-
-def _eigvals(cfg: MapConfig, gains: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any]]:
-    """Dense eigenvalues of the N-mode loop at each point; rows that are not finite or
-    whose solve fails are returned as NaN with ok = False."""
-    pr = prepare(cfg)
-    n = pr.m0.shape[0]
-    with np.errstate(all="ignore"):
-        flat = gains @ pr.mg.reshape(3, n * n)
-        if np.any(pr.mq):
-            pairs = (gains[:, :, None] * gains[:, None, :]).reshape(-1, 9)
-            flat += pairs @ pr.mq.reshape(9, n * n)
-        mats = (flat + pr.m0.reshape(1, n * n)).reshape(-1, n, n)
-    ok = np.all(np.isfinite(mats.reshape(mats.shape[0], -1)), axis=1)
-    ev = np.full((gains.shape[0], n), np.nan + 0j)
-    if np.any(ok):
-        try:
-            ev[ok] = np.linalg.eigvals(mats[ok])
-        except np.linalg.LinAlgError:
-            for i in np.flatnonzero(ok):
-                try:
-                    ev[i] = np.linalg.eigvals(mats[i])
-                except np.linalg.LinAlgError:
-                    ok[i] = False
-    ok &= np.all(np.isfinite(ev), axis=1)
-    return ev, ok
 
 
 def _rates(v: NDArray[Any], sampled: bool, T: float) -> NDArray[Any]:
@@ -370,8 +240,6 @@ def _newton(
     steps' rtol of 1e-14; the two differ only where D has a pole of zero residue (a
     decoupled mode, k = 0): f's Newton stays on it, D's leaves it (:func:`_decoupled`
     restores it)."""
-    from .aberth import newton_structured  # aberth imports this module (prepare)
-
     out = newton_structured(cfg, fine, x0, g, iterations)
     if out is None:
         pr = prepare(cfg)
@@ -530,8 +398,6 @@ def compute_chunk(
     gains = np.asarray(gains, dtype=float)
     pr = prepare(cfg)
     if roots is None and cfg.kernel == "structured":
-        from .aberth import structured_roots
-
         sr = structured_roots(cfg, gains)
         ev, ok = sr.roots, sr.ok
     elif roots is None:
