@@ -1,0 +1,128 @@
+"""The worst-case oracle (shearopt.design.worstcase).
+
+Oracles: a planted pocket of a synthetic metric whose maximum is known by
+construction (no simulator involved); the batched scenario simulation against the
+per-scenario BatchedLoop (tests/test_batched.py ties that to shearopt.simulate); and,
+slow, an independent dense search of the README's box (a fine grid plus a local
+refinement written here, not calling the oracle)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from shearopt.design.batched import BatchedLoop
+from shearopt.design.metrics import batch_metrics
+from shearopt.design.spec import DEFAULT_PARAMS, DesignSpec
+from shearopt.design.worstcase import Candidate, evaluate_scenarios, worst_case
+from shearopt.params import Gains
+
+T = 0.008
+BOX = {"payload_ratio": (0.0, 1.0), "damping_ratio": (0.0025, 0.02), "motor_lag": (0.0, 0.005)}
+# the robust gains of the README's box design (issue 25), a velocity-limited ramp
+GAINS = Gains(0.2122, 75.91, 10.0)
+RAMP = np.clip(np.arange(40) * T / 0.12, 0.0, 1.0) * 0.1
+
+
+def _pocket(center, width, height=10.0):
+    """A gentle bowl of height <= 1 plus a Gaussian pocket of ``height`` and ``width``
+    (relative to the box) at ``center``: the maximum is at the pocket, value ~ height."""
+    lo = np.array([b[0] for b in BOX.values()])
+    hi = np.array([b[1] for b in BOX.values()])
+
+    def f(points):
+        u = (np.array([[p[k] for k in BOX] for p in points]) - lo) / (hi - lo)
+        bowl = 1.0 - np.sum((u - 0.3) ** 2, axis=1) / 3
+        pocket = height * np.exp(-0.5 * np.sum(((u - center) / width) ** 2, axis=1))
+        v = bowl + pocket
+        return v, v
+
+    return f
+
+
+@pytest.mark.parametrize(
+    "center,width",
+    [
+        # near the low-damping face, narrow in damping (2 % of the box), as issue 25's
+        ((0.185, 0.155, 0.1), np.array([0.08, 0.02, 0.08])),
+        ((0.7, 0.02, 0.9), np.array([0.2, 0.01, 0.2])),  # a sliver on the edge of damping
+    ],
+)
+def test_oracle_finds_a_planted_narrow_pocket(center, width):
+    f = _pocket(np.array(center), width)
+    wc = worst_case(None, BOX, evaluate=f, seed=1)
+    lo = np.array([b[0] for b in BOX.values()])
+    hi = np.array([b[1] for b in BOX.values()])
+    assert wc.value > 0.98 * 10.0  # the pocket's peak (bowl <= 1 adds to it)
+    u = (np.array([wc.point[k] for k in BOX]) - lo) / (hi - lo)
+    assert np.all(np.abs(u - np.array(center)) <= 3 * np.asarray(width))
+    assert wc.evaluations < 2000
+
+
+def test_batched_scenarios_equal_the_batched_loop_scenario_by_scenario():
+    cand = Candidate(DEFAULT_PARAMS, GAINS, RAMP, T, 0.1, DesignSpec(), 8)
+    sc = [
+        {"payload_ratio": 0.185, "damping_ratio": 0.0052, "motor_lag": 0.00051},
+        {"payload_ratio": 0.9, "damping_ratio": 0.003, "motor_lag": 0.0},
+        {},
+    ]
+    got = evaluate_scenarios(cand, sc, t_final=1.0)
+    for i, s in enumerate(sc):
+        bl = BatchedLoop(DEFAULT_PARAMS.replace(**s).replace(voltage_limit=None), T, 8)
+        m = batch_metrics(bl, np.array([GAINS.as_array()]), RAMP, DesignSpec(), 0.1, t_final=1.0)
+        for key in ("tip_settling_s", "tip_overshoot_pct", "cart_overshoot_pct", "peak_voltage_V"):
+            assert got[key][i] == pytest.approx(float(m[key][0]), rel=1e-9, abs=1e-12), key
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="metric"):
+        worst_case(None, BOX, metric="settling", evaluate=_pocket(np.zeros(3), 0.1))
+    with pytest.raises(ValueError, match="box"):
+        worst_case(None, {"mass": (0, 1)}, evaluate=_pocket(np.zeros(3), 0.1))
+    with pytest.raises(TypeError, match="design"):
+        worst_case("gains", BOX)
+
+
+# the README's box with damping from 0.5 %: the ramp settles everywhere in it (below, at
+# 0.25 % the plain ramp does not settle within the horizon and both searches give inf)
+DENSE_BOX = {**BOX, "damping_ratio": (0.005, 0.02)}
+
+
+def _dense_worst(cand, n_grid=(9, 17, 6)):
+    """An independent worst tip settling over DENSE_BOX: a full grid (9 x 17 x 6, finer in
+    damping, where the settling time changes fastest), then a coordinate refinement
+    (three halvings of the grid spacing around each of the 5 worst grid points)."""
+    names = list(DENSE_BOX)
+    axes = [np.linspace(*DENSE_BOX[k], n) for k, n in zip(names, n_grid)]
+    pts = [dict(zip(names, map(float, c))) for c in itertools.product(*axes)]
+    vals = evaluate_scenarios(cand, pts)["tip_settling_s"]
+    best_v, best_p = float(vals.max()), pts[int(np.argmax(vals))]
+    h = np.array([(DENSE_BOX[k][1] - DENSE_BOX[k][0]) / (n - 1) for k, n in zip(names, n_grid)])
+    for i in np.argsort(vals)[::-1][:5]:
+        c = np.array([pts[i][k] for k in names])
+        for step in (h / 2, h / 4, h / 8):
+            probes = [c]
+            for d in range(3):
+                for sgn in (-1, 1):
+                    q = c.copy()
+                    q[d] = np.clip(q[d] + sgn * step[d], *DENSE_BOX[names[d]])
+                    probes.append(q)
+            pv = evaluate_scenarios(cand, [dict(zip(names, map(float, q))) for q in probes])
+            j = int(np.argmax(pv["tip_settling_cont_s"]))
+            c = probes[j]
+            if pv["tip_settling_s"][j] > best_v:
+                best_v, best_p = float(pv["tip_settling_s"][j]), dict(zip(names, map(float, c)))
+    return best_v, best_p
+
+
+@pytest.mark.slow
+def test_oracle_worst_case_matches_an_independent_dense_search():
+    cand = Candidate(DEFAULT_PARAMS, GAINS, RAMP, T, 0.1, DesignSpec(), 12)
+    dense, where = _dense_worst(cand)
+    wc = worst_case(cand, DENSE_BOX)
+    assert np.isfinite(dense), where
+    # the oracle finds at least the dense search's worst (less 2 %) with fewer evaluations
+    assert wc.value >= 0.98 * dense, (wc.value, wc.point, dense, where)
+    assert wc.evaluations < 9 * 17 * 6
