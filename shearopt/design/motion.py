@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from ..params import ArmParams, Gains
 from ..references import DiscreteReference
@@ -128,6 +129,7 @@ def _best_shaped_ramp(
     return refs[i], float(cand[i])
 
 
+@threadpool_limits.wrap(limits=1, user_api="blas")  # small matrices: threads only contend
 def design_motion(
     params: ArmParams | None = None,
     method: str = "gains",
@@ -141,7 +143,7 @@ def design_motion(
     quick: bool = False,
     progress: bool = False,
     shaper_grid: bool = True,
-    n_random: int = 150,
+    n_random: int = 20,
     n_validation: int = 40,
     seed: int = 0,
     fem_elements: int = 32,
@@ -238,7 +240,9 @@ def design_motion(
     robust_box = isinstance(scenarios, dict)
     if gains is None and method == "shaped" and robust_box:
         ts = time.perf_counter()
-        gains, _ = robust_gains(nominal, design_set, check_set, T, n_modes, spec, seed, log)
+        gains, _ = robust_gains(
+            nominal, design_set, check_set, T, n_modes, spec, seed, log, scenarios, target
+        )
         log.append({"stage": "gains", "seconds": time.perf_counter() - ts})
     elif gains is None and method != "filter":
         ts = time.perf_counter()
@@ -331,12 +335,43 @@ def design_motion(
             "scenarios": len(check_set) + len(valid_set),
         }
     )
-    bad = [m["scenario"] for m in metrics + check_m + valid_m if not feasible(m, spec)]
-    if bad:
+    bad_m = [m for m in metrics + check_m + valid_m if not feasible(m, spec)]
+    if bad_m:
+        b = bad_m[0]
         raise RuntimeError(
-            f"design_motion ({method}): the specification is not met in {len(bad)} scenario(s), "
-            f"e.g. {bad[0]}; relax the spec, shrink the scenario box or lengthen t_final"
+            f"design_motion ({method}): the specification is not met in {len(bad_m)} "
+            f"scenario(s), e.g. {b['scenario']} (tip settling {b['tip_settling_s']:.4g} s, tip "
+            f"overshoot {b['tip_overshoot_pct']:.4g} %, cart overshoot "
+            f"{b['cart_overshoot_pct']:.4g} %, peak {b['peak_voltage_V']:.4g} V, radius "
+            f"{b['spectral_radius']:.6f}); relax the spec, shrink the scenario box or lengthen "
+            "t_final"
         )
+    worst = None
+    if robust_box:
+        ts = time.perf_counter()
+        if shaper_info is not None and shaper_info.get("worst_case") is not None:
+            worst = shaper_info["worst_case"]  # the oracle of the last cutting plane
+        else:
+            from .worstcase import Candidate, worst_case
+
+            cand = Candidate(
+                nominal,
+                gains,
+                np.asarray(reference, float),
+                T,
+                target,
+                spec,
+                n_modes,
+                None if filt is None else filt.coefficients,
+            )
+            worst = worst_case(cand, scenarios, "tip_settling", seed=seed).to_dict()
+        log.append({"stage": "worst case", "seconds": time.perf_counter() - ts})
+        if not (np.isfinite(worst["value"]) and worst["value"] <= spec.t_final + 1.0):
+            raise RuntimeError(
+                f"design_motion ({method}): the worst-case search finds tip settling "
+                f"{worst['value']:.4g} s at {worst['point']} (not settled within t_final + 1 s); "
+                "relax the spec or shrink the scenario box"
+            )
     ts = time.perf_counter()
     cert = _certificate(
         nominal,
@@ -350,6 +385,7 @@ def design_motion(
         reference,
         target,
         fem_elements,
+        worst,
     )
     log.append({"stage": "certificate", "seconds": time.perf_counter() - ts})
     return MotionDesign(
@@ -372,6 +408,8 @@ def design_motion(
         time.perf_counter() - t0,
         valid_set,
         valid_m,
+        worst,
+        None if not robust_box else {k: list(map(float, v)) for k, v in scenarios.items()},
     )
 
 
@@ -393,6 +431,7 @@ def _certificate(
     reference: Array,
     target: float,
     fem_elements: int,
+    worst_case: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """A Lyapunov/LMI certificate per design scenario at N and 2N modes; the spectral
     radius at N and 2N over every scenario checked; the FEM loop (its radius and its
@@ -420,6 +459,8 @@ def _certificate(
                 }
             )
     worst = max(all_m, key=lambda m: m["tip_settling_s"])
+    if worst_case is not None and worst_case["value"] > worst["tip_settling_s"]:
+        worst = {"scenario": worst_case["point"]}  # the FEM confirms the oracle's worst point
     fem: list[dict[str, Any]] = []
     from ..fem import FEMModel, fem_held_plant
 
@@ -486,9 +527,35 @@ def _certificate(
     )
     if n_bad:
         reasons.append(f"spectral radius above {spec.rho_max} in {n_bad} checked scenario(s)")
+    r_n = max(m["spectral_radius"] for m in all_m)
+    r_2n = max(m["spectral_radius_2N"] for m in all_m)
+    n_pts = len(all_m)
+    proven = (
+        f"stability in the {len(design_set)} design scenario(s): a Lyapunov/LMI certificate "
+        f"at {n_modes} and {2 * n_modes} modes each"
+    )
+    checked = (
+        f"stability checked (not proven) at {n_pts} scenarios: largest spectral radius "
+        f"{r_n:.6f} at {n_modes} modes, {r_2n:.6f} at {2 * n_modes}"
+    )
+    searched = None
+    if worst_case is not None:
+        r_o = worst_case.get("radius_max", float("nan"))
+        checked += f"; and at the worst-case search's {worst_case['evaluations']} points: {r_o:.6f}"
+        searched = (
+            f"tip settling: worst found by the oracle with {worst_case['evaluations']} "
+            f"evaluations, {worst_case['value']:.4f} s at {n_modes} modes "
+            f"({worst_case['value_2N']:.4f} s at {2 * n_modes}) at {worst_case['point']}; "
+            "a search, not a bound"
+        )
+        if np.isfinite(r_o) and r_o > spec.rho_max:
+            reasons.append(f"spectral radius {r_o:.6f} > {spec.rho_max} at a searched point")
     return {
         "certified": not reasons,
         "reasons": reasons,
+        "proven": proven,
+        "checked": checked,
+        "searched": searched,
         "lmi": lmis,
         "fem": fem,
         "radius_max": max(m["spectral_radius"] for m in all_m),

@@ -51,7 +51,16 @@ class MotionDesign:
         True metrics per check scenario (design model, three times the horizon).
     validation, validation_metrics : list of dict
         A scenario box's fresh random sample that no design step saw, and its true
-        metrics (design model, three times the horizon).
+        metrics (design model, three times the horizon). Every metric has its 2N-mode
+        value beside it (``<metric>_2N``) and ``unconverged`` names those that differ
+        by more than 2 % (2 sampling periods for settling times).
+    worst_case : dict or None
+        A box design's worst tip settling found by the oracle
+        (:class:`~shearopt.design.worstcase.WorstCase` as a dict): 'value' (N modes),
+        'value_2N', 'point', 'evaluations', 'method'. [s]
+    box : dict or None
+        The box the design meets (the requested one, or a sub-box: ``box_note``).
+    box_note : str or None
     certificate : dict
     n_modes : int
     shaper : dict or None
@@ -78,6 +87,9 @@ class MotionDesign:
     seconds: float = 0.0
     validation: list[dict[str, float]] = field(default_factory=list)
     validation_metrics: list[dict[str, Any]] = field(default_factory=list)
+    worst_case: dict[str, Any] | None = None
+    box: dict[str, list[float]] | None = None
+    box_note: str | None = None
 
     # -- derived ------------------------------------------------------------------
     @property
@@ -95,8 +107,15 @@ class MotionDesign:
         for key in ms[0]:
             if key == "scenario":
                 continue
-            vals = [m[key] for m in ms]
-            out[key] = all(vals) if isinstance(vals[0], bool) else float(max(vals))
+            vals = [m[key] for m in ms if key in m]
+            if isinstance(vals[0], str):
+                out[key] = ", ".join(sorted({x for v in vals for x in v.split(", ") if x}))
+            else:
+                out[key] = all(vals) if isinstance(vals[0], bool) else float(max(vals))
+        if self.worst_case is not None:  # the oracle's search beats the samples
+            w = self.worst_case
+            out["tip_settling_s"] = max(out["tip_settling_s"], float(w["value"]))
+            out["tip_settling_s_2N"] = max(out.get("tip_settling_s_2N", 0.0), float(w["value_2N"]))
         return out
 
     @property
@@ -137,6 +156,9 @@ class MotionDesign:
                 "shaper": self.shaper,
                 "validation": self.validation,
                 "validation_metrics": self.validation_metrics,
+                "worst_case": self.worst_case,
+                "box": self.box,
+                "box_note": self.box_note,
                 "assumptions": {
                     "tracking_law": "V = (r_{j+1} - r_j)/(c T) - k1 (x - r_j) - k2 I - k F(z) s, "
                     "I += T (x - r_j); measure at t_j, hold V on [t_j, t_j + T)",
@@ -177,6 +199,9 @@ class MotionDesign:
             float(d.get("seconds", 0.0)),
             d.get("validation", []),
             d.get("validation_metrics", []),
+            d.get("worst_case"),
+            d.get("box"),
+            d.get("box_note"),
         )
 
     def resimulate(

@@ -15,7 +15,7 @@ from ..params import ArmParams, Gains
 from ..sampled import sampled_loop
 from .filter import ShearFilter
 from .gains import Evaluator, pattern_search
-from .scenarios import feasible, metrics_list, unique, validation_sample
+from .scenarios import unique
 from .shaping import shape_reference
 from .spec import DesignSpec
 
@@ -46,19 +46,38 @@ def robust_shaped(
     horizon: float | None,
     seed: int,
     filt: ShearFilter | None,
-    refinements: int = 3,
+    refinements: int = 4,
+    settling_tol: float | None = None,
+    oracle: dict[str, Any] | None = None,
 ) -> tuple[Array, dict[str, Any], list[dict[str, float]], list[dict[str, float]]]:
-    """The robust shaped reference with a hold-out check: after the cutting-plane LP
-    (:func:`shape_reference` over the design and check sets), a fresh validation sample
-    of the box that the LP never saw is simulated; if a point breaks the specification,
-    it joins the check set, the LP resumes from its last design set and a new fresh
-    sample is drawn (at most ``refinements`` times). Returns the reference, a summary,
+    """The robust shaped reference by cutting planes against the worst-case oracle
+    (:func:`~shearopt.design.worstcase.worst_case`): the LP (:func:`shape_reference`)
+    on the current design set, the oracle's search of the box for the latest tip
+    settling of that reference, its worst points (those later than the LP's promise
+    t_s + ``settling_tol``, default two sampling periods) join the design set, and the
+    LP is solved again, until the oracle finds nothing later or after ``refinements``
+    cuts. The last LP's maps are reused (cached by scenario). Without a box the LP runs
+    its own cutting planes over the check set. Returns the reference, a summary (with
+    the oracle's last :class:`~shearopt.design.worstcase.WorstCase` as 'worst_case'),
     and the final check and validation sets."""
+    from .worstcase import Candidate, worst_case
+
+    tol = 2 * T if settling_tol is None else float(settling_tol)
     lp_design = list(design_set)
-    history = []
-    for ref_round in range(refinements + 1):
+    history: list[dict[str, Any]] = []
+    wc = None
+    sh = None
+    extra: list[dict[str, float]] = []
+    maps: dict[str, Any] = {}  # the LP's reference maps, reused across cuts
+    t_prev: float | None = None
+    n_ref = 0
+    for ref_round in range(refinements + 1 if box is not None else 1):
         sh = None
-        for h in (horizon,) if horizon is not None else (0.6, 1.2):
+        if box is not None and ref_round > 0:
+            # a cut: the last LP's horizon, its maps and its t_s as the warm start (adding
+            # scenarios only raises t_s)
+            sh = _resolve(p, gains, T, n_modes, spec, target, lp_design, n_ref, filt, maps, t_prev)
+        for h in () if sh is not None else (horizon,) if horizon is not None else (0.6, 1.2):
             try:
                 sh = shape_reference(
                     p,
@@ -69,8 +88,8 @@ def robust_shaped(
                     target,
                     scenarios=lp_design,
                     horizon=min(h, spec.t_final),
-                    check=check_set,
-                    rounds=12,
+                    check=check_set if box is None else None,
+                    rounds=12 if box is None else 1,
                     per_round=6,
                     shear_filter=filt,
                 )
@@ -79,25 +98,43 @@ def robust_shaped(
                 if horizon is not None or h == 1.2:
                     raise
         assert sh is not None
+        n_ref = np.asarray(sh["x"]).size
+        t_prev = float(sh["settling_index_time_s"])
         reference = np.asarray(sh["x"])
-        vm = metrics_list(
-            p, valid_set, gains, reference, spec, T, n_modes, target, filt, 3 * spec.t_final
+        if box is None:
+            break
+        ts = time.perf_counter()
+        cand = Candidate(
+            p,
+            gains,
+            reference,
+            T,
+            target,
+            spec,
+            n_modes,
+            None if filt is None else filt.coefficients,
         )
-        failed = [m["scenario"] for m in vm if not feasible(m, spec)]
+        wc = worst_case(
+            cand, box, "tip_settling", seed=seed + ref_round, extra=extra, **(oracle or {})
+        )
+        promise = float(sh["settling_index_time_s"])
+        cuts = [pt for pt, v in wc.top if v > promise + tol]
         history.append(
             {
-                "lp_settling_s": sh["settling_index_time_s"],
-                "worst_checked_s": sh["worst_checked_s"],
+                "lp_settling_s": promise,
+                "oracle_worst_s": wc.value,
+                "oracle_worst_2N_s": wc.value_2N,
+                "oracle_point": wc.point,
+                "oracle_evaluations": wc.evaluations,
+                "oracle_seconds": time.perf_counter() - ts,
                 "lp_design_set": len(sh["design_set"]),
-                "check_set": len(check_set),
-                "validation_failures": len(failed),
+                "cuts": len(cuts),
             }
         )
-        if not failed or box is None or ref_round == refinements:
+        if not cuts or ref_round == refinements:
             break
-        check_set = unique(check_set + failed)
-        lp_design = sh["design_set"]
-        valid_set = validation_sample(box, len(valid_set), seed, 2 + ref_round)
+        lp_design = unique(sh["design_set"] + cuts)
+        extra = unique(extra + [pt for pt, _ in wc.top])
     assert sh is not None
     info = {
         "lp_settling_s": sh["settling_index_time_s"],
@@ -105,11 +142,51 @@ def robust_shaped(
         "velocity_limited_bound_s": sh["velocity_limited_bound_s"],
         "horizon_s": float(reference.size * T),
         "lp_design_set": sh["design_set"],
-        "refinements": len(history) - 1,
+        "refinements": max(0, len(history) - 1),
         "history": history,
         "rounds": sh["rounds"],
+        "settling_tol_s": tol,
+        "worst_case": None if wc is None else wc.to_dict(),
     }
+    if wc is not None:  # the oracle's worst points join the check set (reported metrics)
+        check_set = unique(check_set + [pt for pt, _ in wc.top])
     return reference, info, check_set, valid_set
+
+
+def _resolve(
+    p: ArmParams,
+    gains: Gains,
+    T: float,
+    n_modes: int,
+    spec: DesignSpec,
+    target: float,
+    design: list[dict[str, float]],
+    n: int,
+    filt: ShearFilter | None,
+    maps: dict[str, Any],
+    start: float | None,
+) -> dict[str, Any]:
+    """The shaping LP on ``design`` with reference length n, the maps cached in ``maps``
+    and the bisection started at ``start`` (the summary of :func:`shape_reference`)."""
+    from .shaping import ReferenceMaps, _lp_settling
+
+    horizon = n * T
+    for s in design:
+        key = repr(sorted(s.items()))
+        if key not in maps:
+            maps[key] = ReferenceMaps.of(p.replace(**s), gains, T, n, n_modes, 2 * horizon, filt)
+    vb = abs(target) / (p.servo_gain * spec.voltage_limit)
+    t_s, r = _lp_settling(
+        [maps[repr(sorted(s.items()))] for s in design], target, spec, T, n, horizon, vb, start
+    )
+    return {
+        "x": r,
+        "settling_index_time_s": t_s,
+        "velocity_limited_bound_s": vb,
+        "design_set": list(design),
+        "worst_checked_s": float("nan"),
+        "rounds": [{"round": 0, "lp_settling_s": t_s, "design_set": len(design)}],
+    }
 
 
 def robust_gains(
@@ -121,6 +198,8 @@ def robust_gains(
     spec: DesignSpec,
     seed: int,
     log: list[dict[str, Any]],
+    box: dict[str, Any] | None = None,
+    target: float = 0.1,
 ) -> tuple[Gains, list[dict[str, float]]]:
     """Gains for a robust shaped reference: stable in every scenario of the design and
     check sets (spectral radius <= rho_max at N and 2N modes), maximising the worst decay
@@ -182,6 +261,17 @@ def robust_gains(
                 "seconds": time.perf_counter() - ts,
             }
         )
+        if not bad and box is not None:  # the oracle: the largest radius over the box
+            from .worstcase import Candidate, worst_case
+
+            cand = Candidate(
+                p, Gains(*map(float, g[0])), np.array([target]), T, target, spec, n_modes
+            )
+            wc = worst_case(cand, box, "spectral_radius", seed=seed + rnd, n_line=17)
+            log[-1]["oracle_radius"] = wc.converged_value
+            log[-1]["oracle_evaluations"] = wc.evaluations
+            if wc.converged_value > spec.rho_max:
+                bad = [wc.point]
         if not bad:
             return Gains(*map(float, g[0])), design
         design = unique(design + bad[:1])

@@ -16,12 +16,18 @@ from numpy.typing import NDArray
 
 from ..params import ArmParams, Gains
 from ..sampled import sampled_loop
-from .batched import BatchedLoop
 from .filter import ShearFilter
-from .metrics import batch_metrics, radii
+from .metrics import radii
 from .spec import DesignSpec
 
-__all__ = ["scenario_sets", "validation_sample", "metrics_list", "feasible", "unique"]
+__all__ = [
+    "scenario_sets",
+    "validation_sample",
+    "metrics_list",
+    "feasible",
+    "unique",
+    "converged",
+]
 
 Array = NDArray[Any]
 
@@ -89,6 +95,18 @@ def unique(items: list[dict[str, float]]) -> list[dict[str, float]]:
     return out
 
 
+CONVERGED_REL = 0.02  # design-model and 2N values agree within 2 % ...
+CONVERGED_SAMPLES = 2  # ... or, for settling times, 2 sampling periods
+
+
+def converged(a: float, b: float, rel: float = CONVERGED_REL, atol: float = 0.0) -> bool:
+    """Whether a design-model value a and its 2N-mode value b agree within ``rel`` of b
+    or ``atol`` (equal infinities agree). [-]"""
+    if not (np.isfinite(a) and np.isfinite(b)):
+        return bool(a == b)
+    return bool(abs(a - b) <= max(rel * abs(b), atol))
+
+
 def metrics_list(
     base: ArmParams,
     changes: list[dict[str, float]],
@@ -101,24 +119,64 @@ def metrics_list(
     filt: ShearFilter | None,
     t_final: float,
 ) -> list[dict[str, Any]]:
-    """True metrics per scenario by the batched simulator, plus the radii at N and 2N."""
+    """True metrics per scenario, all scenarios in one batched simulation
+    (:func:`~shearopt.design.worstcase.evaluate_scenarios`), in the design model and in
+    the 2N-mode model beside it: keys ``<metric>`` (N modes), ``<metric>_2N``, and
+    ``unconverged`` (the metrics whose N and 2N values differ by more than 2 %, or 2
+    sampling periods for a settling time), plus the radii at N and 2N."""
+    from .worstcase import Candidate, evaluate_scenarios
+
+    if not changes:
+        return []
+    cand = Candidate(
+        base,
+        gains,
+        np.asarray(reference, float),
+        T,
+        target,
+        spec,
+        n_modes,
+        None if filt is None else filt.coefficients,
+    )
+    res = evaluate_scenarios(cand, changes, n_modes, t_final)
+    res2 = evaluate_scenarios(cand, changes, 2 * n_modes, t_final)
+    keys = (
+        "tip_settling_s",
+        "tip_settling_cont_s",
+        "cart_settling_s",
+        "tip_settled",
+        "tip_overshoot_pct",
+        "cart_overshoot_pct",
+        "peak_voltage_V",
+        "residual_tip_vibration_m",
+        "diverged",
+    )
     out = []
-    for s in changes:
+    for i, s in enumerate(changes):
+        row: dict[str, Any] = {
+            k: (bool(res[k][i]) if res[k].dtype == bool else float(res[k][i])) for k in keys
+        }
         p = base.replace(**s).replace(voltage_limit=None)
-        bl = BatchedLoop(p, T, n_modes)
-        m = batch_metrics(
-            bl,
-            np.array([gains.as_array()]),
-            reference,
-            spec,
-            target,
-            t_final=t_final,
-            filters=None if filt is None else filt.coefficients[None],
-        )
-        row = {k: (bool(v[0]) if v.dtype == bool else float(v[0])) for k, v in m.items()}
         rho, rho_v = radii(sampled_loop(p, T, n_modes), gains, filt)
         rho2, _ = radii(sampled_loop(p, T, 2 * n_modes), gains, filt)
         row.update({"spectral_radius": rho, "vibration_radius": rho_v, "spectral_radius_2N": rho2})
+        bad = []
+        for k in (
+            "tip_settling_s",
+            "cart_settling_s",
+            "tip_overshoot_pct",
+            "cart_overshoot_pct",
+            "peak_voltage_V",
+        ):
+            v2 = float(res2[k][i])
+            row[f"{k}_2N"] = v2
+            atol = CONVERGED_SAMPLES * T if k.endswith("settling_s") else 0.0
+            if k.endswith("overshoot_pct"):
+                atol = 0.05  # [%] of the move: overshoots near 0 are compared absolutely
+            if not converged(row[k], v2, atol=atol):
+                bad.append(k)
+        row["tip_settled_2N"] = bool(res2["tip_settled"][i])
+        row["unconverged"] = ", ".join(bad)
         out.append(row | {"scenario": s})
     return out
 
