@@ -45,10 +45,13 @@ from scipy.optimize import brentq
 from . import _validate as check
 from .model import ModalModel
 from .params import ArmParams, Gains
+from .spectrum.discrete import cheb_generator, modal_delay_spectrum, modal_spectrum
+from .spectrum.loop_gain import _pd, _signal_response, high_frequency_gain, loop_gain
 
 __all__ = [
     "modal_delay_spectrum",
     "loop_gain",
+    "high_frequency_gain",
     "delay_margin",
     "DelayMargin",
     "delay_margin_map",
@@ -57,143 +60,6 @@ __all__ = [
 ]
 
 Array = NDArray[Any]
-
-
-def _cheb(m: int) -> tuple[Array, Array]:
-    """Chebyshev points x_j = cos(j pi / m) on [-1, 1] (x_0 = 1) and the differentiation
-    matrix (Trefethen, Spectral Methods in MATLAB, 2000, cheb.m)."""
-    j = np.arange(m + 1)
-    x = np.cos(np.pi * j / m)
-    c = np.where((j == 0) | (j == m), 2.0, 1.0) * (-1.0) ** j
-    dx = x[:, None] - x[None, :]
-    D = np.outer(c, 1.0 / c) / (dx + np.eye(m + 1))
-    D -= np.diag(D.sum(axis=1))
-    return x, D
-
-
-def cheb_generator(A0: Array, b: Array, kc: Array, tau: float, m: int) -> Array:
-    """The (n + m) x (n + m) pseudospectral generator of x' = A0 x + b v(t - tau),
-    v = kc . x: the history w(theta) = v(t + theta) at theta_j = tau (x_j - 1) / 2,
-    j = 1..m (w(0) = kc . x is algebraic)."""
-    n = A0.shape[0]
-    _, D = _cheb(m)
-    D = D * (2.0 / tau)  # d/dtheta on [-tau, 0]
-    G = np.zeros((n + m, n + m))
-    G[:n, :n] = A0
-    G[:n, n + m - 1] = b  # v(t - tau) = w(theta_m)
-    G[n:, :n] = np.outer(D[1:, 0], kc)
-    G[n:, n:] = D[1:, 1:]
-    return G
-
-
-def modal_delay_spectrum(
-    model: ModalModel, gains: Gains, drift_tol: float = 1e-6, m: int | None = None
-) -> Any:
-    """The closed-loop spectrum of the modal model with the input delay, as a Spectrum
-    (method 'modal'; see the module docstring)."""
-    from .spectrum.discrete import discrete_spectrum, pde_tail, refine_roots
-
-    p = model.params
-    tau = p.input_delay
-    gains = Gains.of(gains)
-    A0, b, C, _ = model.input_realization()
-    kc = -np.array([gains.k1, gains.k2, gains.k]) @ C
-    om_top = (
-        float(model.coef.omega[-2]) if model.coef.omega.size > 1 else float(model.coef.omega[0])
-    )
-    m = m or int(min(400, max(24, math.ceil(2.0 * om_top * tau) + 16)))
-
-    def roots(mm: int, mdl: ModalModel, a0: Array, bb: Array, kk: Array) -> Array:
-        ev = np.linalg.eigvals(cheb_generator(a0, bb, kk, tau, mm))
-        ev = ev[np.isfinite(ev)]
-        pol, last = refine_roots(lambda s: mdl.loop_function(s, gains), ev)
-        return np.asarray(pol[np.isfinite(last)])
-
-    v = _unique(roots(m, model, A0, b, kc))
-    v2 = _unique(roots(m + m // 2 + 8, model, A0, b, kc))
-    # keep the values two Chebyshev resolutions agree on
-    keep = np.array([np.min(np.abs(v2 - x)) <= 1e-9 * max(abs(x), 1.0) for x in v]) if v.size else v
-    v = v[keep.astype(bool)] if v.size else v
-    fine = model.second_resolution()
-    A2, b2, C2, _ = fine.input_realization()
-    kc2 = -np.array([gains.k1, gains.k2, gains.k]) @ C2
-    w = _unique(roots(m, fine, A2, b2, kc2))
-    tail = pde_tail(p, gains, max(3, model.n_modes // 2))
-    return discrete_spectrum(
-        v,
-        w,
-        "modal",
-        None,
-        None,
-        0.0,
-        tail,
-        drift_tol,
-        {
-            "n_modes": model.n_modes,
-            "second_n_modes": fine.n_modes,
-            "chebyshev_points": m,
-            "delay_method": "pseudospectral infinitesimal generator (Breda-Maset-Vermiglio)",
-        },
-    )
-
-
-def _unique(v: Array, tol: float = 1e-9) -> Array:
-    out: list[complex] = []
-    for z in sorted(v, key=lambda z: (abs(z), z.imag)):
-        if all(abs(z - o) > tol * max(abs(z), 1.0) for o in out):
-            out.append(complex(z))
-    return np.array(out, dtype=complex)
-
-
-# ---------------------------------------------------------------------------- loop gain
-def _signal_response(params: ArmParams, s: Array, n_modes: int | None = None) -> Array:
-    """Z(s): exact when the arm has an exact characteristic function (no modal damping),
-    else the modal sum (residual form) with enough modes to pass twice the largest
-    |s| evaluated (``n_modes`` overrides)."""
-    if params.damping_ratio == 0:
-        from .spectrum.characteristic import Loop, sensor_response
-
-        return np.asarray(sensor_response(Loop.of(params, Gains(1.0, 0.0, 0.0)), s))
-    from .model import _coefficients, modal_damping
-    from .modes import cantilever_modes
-
-    s = np.asarray(s, dtype=complex)
-    if n_modes is None:
-        top = float(np.abs(s).max(initial=1.0))
-        n_modes = int(math.sqrt(2 * top / math.sqrt(params.alpha)) * params.length / math.pi) + 8
-    n_modes = min(max(n_modes, 16), 50_000)
-    modes = cantilever_modes(params, n_modes, residual=True)
-    cf = _coefficients(params, modes)
-    row = cf.strain if params.controller == "strain" else cf.sensor
-    weight, om = row * cf.gamma, cf.omega
-    b = modal_damping(params, om)
-    out = np.empty(s.shape, dtype=complex)
-    flat, res = s.ravel(), out.ravel()
-    for i in range(0, flat.size, 256):  # bounded memory: 256 frequencies at a time
-        ss = flat[i : i + 256, None]
-        rig = ss * ss + params.viscous_damping * ss
-        res[i : i + 256] = -np.sum(weight * rig / (ss * ss + b * ss + om**2), -1)
-    return out
-
-
-def _pd(params: ArmParams, s: Array) -> Array:
-    if params.drive == "ideal":
-        return s * s
-    if params.drive == "lag":
-        return (params.motor_lag * s + 1.0) * s * s
-    return params.motor_lag * s**3
-
-
-def loop_gain(params: ArmParams, gains: Gains, s: Any, z: Array | None = None) -> Array:
-    """L(s) = c ((k1 s + k2) + k s G~ Z(s)) / Pd(s) (the loop broken at the delayed
-    voltage; G~ = s for the shear rate, else 1). [-]"""
-    s = np.asarray(s, dtype=complex)
-    gains = Gains.of(gains)
-    z = _signal_response(params, s) if z is None else z
-    gs = s * s if params.controller == "shear_rate" else s
-    return np.asarray(
-        params.servo_gain * ((gains.k1 * s + gains.k2) + gains.k * gs * z) / _pd(params, s)
-    )
 
 
 def _frequency_grid(params: ArmParams, omega_max: float) -> Array:
@@ -312,7 +178,7 @@ def _verdict_at_zero(p0: ArmParams, gains: Gains) -> str:
         from .spectrum.exact import exact_spectrum
 
         return str(exact_spectrum(p0, gains, omega_max=3000.0).verdict)
-    return str(ModalModel(p0, 24).spectrum(gains).verdict)
+    return str(modal_spectrum(ModalModel(p0, 24), gains).verdict)
 
 
 def _stable_at_zero(p0: ArmParams, gains: Gains) -> bool:
@@ -328,54 +194,6 @@ def _robust(p0: ArmParams, gains: Gains) -> tuple[bool, str]:
         f"not robust to small delays: limsup |L(i omega)| = {hf['limsup']:.3g} >= 1 "
         "(Logemann-Rebarber-Weiss)"
     )
-
-
-def high_frequency_gain(params: ArmParams, gains: Gains) -> dict[str, Any]:
-    """limsup_{omega -> inf} |L(i omega)|, from |L| at its resonance peaks.
-
-    The peaks of |L(i omega)| sit at the clamped arm's modes omega_n (the poles of Z),
-    with half-width b_n / 2 (b_n the modal damping coefficient); |L| is evaluated on a
-    window of +-4 b_n around each omega_n for mode indices from 5 to 2e4 (up to
-    ~1e10 rad/s for the paper's arm), so no peak is missed however narrow. The
-    envelope's limit is read from its last decade: it grows (limsup = inf), decays
-    (0), or levels off (its last value). Undamped arms put the poles on the imaginary
-    axis: limsup = inf."""
-    from .model import modal_damping
-    from .modes import cantilever_roots
-
-    params = check.instance("params", params, ArmParams)
-    p0 = params.replace(input_delay=0.0, voltage_limit=None)
-    gains = Gains.of(gains)
-    n_top = 20000 if p0.damping_ratio == 0 else 3000  # the modal sum costs O(n) per point
-    ns = np.unique(np.round(np.geomspace(5, n_top, 60)).astype(int))
-    bl = cantilever_roots(int(ns[-1]), p0.payload_ratio)[ns - 1]
-    om = math.sqrt(p0.alpha) * (bl / p0.length) ** 2
-    b = modal_damping(p0, om)
-    offs = np.linspace(-4.0, 4.0, 33)
-    w = om[:, None] + np.maximum(b, 1e-9 * om)[:, None] * offs[None, :]
-    w = np.where(w > 0, w, om[:, None])
-    env = np.abs(loop_gain(p0, gains, 1j * w)).max(axis=1)
-    undamped = not p0.damped and gains.k != 0
-    last = om >= om[-1] / 10
-    with np.errstate(divide="ignore"):
-        trend = float(np.polyfit(np.log(om[last]), np.log(np.maximum(env[last], 1e-300)), 1)[0])
-    if undamped or trend > 0.05:
-        limsup = float("inf")
-    elif trend < -0.3:
-        limsup = 0.0  # the envelope decays like a power of omega
-    else:
-        # levels off or decays too slowly to extrapolate: the largest peak of the last
-        # decade evaluated (conservative: a loop above 1 there is destabilised by
-        # delays of order 1 / omega_top)
-        limsup = float(env[last].max())
-    return {
-        "limsup": limsup,
-        "trend": trend,
-        "peaks": [(float(a), float(e)) for a, e in zip(om, env)],
-        "undamped": undamped,
-        "max_peak": float(env.max()),
-        "evaluated_up_to": float(om[-1]),
-    }
 
 
 def _check_map_size(

@@ -48,7 +48,7 @@ from .divergence import (
     divergence_message,
     first_divergence,
 )
-from .model import modal_damping
+from .model import _deprecated, modal_damping
 from .params import ArmParams, Gains
 from .references import SetPoint, reference_samples
 from .resources import check_memory
@@ -420,28 +420,13 @@ class FEMModel:
         return self._second
 
     def spectrum(self, gains: Gains, drift_tol: float = 1e-6) -> Any:
-        """The closed-loop eigenvalues as a :class:`~shearopt.Spectrum` (method 'fem'):
-        resolved when the mesh with twice the elements reproduces them to ``drift_tol``
-        relative (the top mesh modes are discretization artefacts and are not); slow
-        roots refined on :meth:`loop_function`; the PDE's law of the high modes as the
-        tail."""
-        from .spectrum.discrete import discrete_spectrum, pde_tail
+        """Deprecated (0.3): :func:`shearopt.spectrum.discrete.fem_spectrum` (the plant
+        computes no spectra: the analyses ask it). Removed in 0.4."""
+        _deprecated("FEMModel.spectrum", "shearopt.spectrum.discrete.fem_spectrum(fem, gains)")
+        # a deprecated forwarder: an upward import of this module, until 0.4
+        from .spectrum.discrete import fem_spectrum
 
-        gains = Gains.of(gains)
-        fine = self.second_resolution()
-        om, _ = self.structural_modes()
-        tail = pde_tail(self.params, gains, max(3, self.n_elements // 4))
-        return discrete_spectrum(
-            self.eigenvalues(gains),
-            fine.eigenvalues(gains),
-            "fem",
-            lambda x: self.loop_function(x, gains),
-            lambda x: fine.loop_function(x, gains),
-            0.5 * float(om[0]),
-            tail,
-            drift_tol,
-            {"n_elements": self.n_elements, "second_n_elements": fine.n_elements},
-        )
+        return fem_spectrum(self, gains, drift_tol=drift_tol)
 
     def smooth_initial(self, tip_deflection: float = 0.01) -> NDArray[Any]:
         """A smooth, compatible initial deflection: the mesh's static response to the

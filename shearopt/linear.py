@@ -36,23 +36,20 @@ class LinearModel:
         return int(self.A.shape[0])
 
     def spectrum(self, drift_tol: float | None = None) -> Any:
-        """The eigenvalues as a :class:`~shearopt.Spectrum`.
+        """Deprecated (0.3): :func:`shearopt.spectrum.discrete.linear_spectrum`. Removed
+        in 0.4."""
+        import warnings
 
-        From ``ModalModel.linearize``: resolved by a second modal resolution (2N
-        modes), slow roots refined, the PDE's high-mode law as the tail (see
-        :mod:`shearopt.spectrum.discrete`). For a system built by hand: method
-        'linear', every finite eigenvalue resolved (the system is finite), no tail.
-        """
-        if self.origin is not None:
-            model, gains = self.origin
-            kw = {} if drift_tol is None else {"drift_tol": drift_tol}
-            return model.spectrum(gains, **kw)
-        from .spectrum.result import Spectrum
+        warnings.warn(
+            "LinearModel.spectrum is deprecated and will be removed in 0.4: use "
+            "shearopt.spectrum.discrete.linear_spectrum(lin)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        # a deprecated forwarder: the one upward import of this module, until 0.4
+        from .spectrum.discrete import linear_spectrum
 
-        ev = self.eigenvalues()
-        # backward-error bound of the dense solver: eps ||A|| (balanced)
-        unc = np.full(ev.shape, 1e-15 * float(np.abs(self.A).max(initial=0.0)))
-        return Spectrum(ev, np.isfinite(ev), "linear", unc, info={"n_states": self.n_states})
+        return linear_spectrum(self, drift_tol)
 
     def eigenvalues(self) -> NDArray[Any]:
         """Eigenvalues of A, sorted by imaginary part then real part. [s^-1]"""

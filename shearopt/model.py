@@ -49,6 +49,17 @@ from .modes import ModeSet, cantilever_modes, static_deflection
 from .params import ArmParams, Gains
 from .resources import check_memory, check_work
 
+
+def _deprecated(old: str, new: str) -> None:
+    import warnings
+
+    warnings.warn(
+        f"{old} is deprecated and will be removed in 0.4: use {new}",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+
+
 __all__ = ["ModalModel", "OUTPUT_UNITS", "modal_damping"]
 
 OUTPUT_UNITS = {
@@ -407,34 +418,15 @@ class ModalModel:
         return self._second
 
     def spectrum(self, gains: Gains | NDArray[Any] | list[float], drift_tol: float = 1e-6) -> Any:
-        """The closed-loop eigenvalues as a :class:`~shearopt.Spectrum` (method 'modal'):
-        a value is resolved when the 2N-mode model reproduces it to ``drift_tol``
-        relative; slow roots are refined on :meth:`loop_function`; ``decay_rate`` uses
-        the PDE's law of the high modes. The linearization is about the origin
-        (saturation inactive)."""
-        from .spectrum.discrete import discrete_spectrum, pde_tail
-
-        if self.params.input_delay > 0:
-            from .delay import modal_delay_spectrum
-
-            return modal_delay_spectrum(self, Gains.of(gains), drift_tol=drift_tol)
-        g = Gains(*map(float, self._gain_vector(gains)))
-        fine = self.second_resolution()
-        v = np.linalg.eigvals(self._jac_a(g))
-        w = np.linalg.eigvals(fine._jac_a(g))
-        slow = 0.5 * float(self.modes.omega[0])
-        tail = pde_tail(self.params, g, max(3, self.n_modes // 2))
-        return discrete_spectrum(
-            v,
-            w,
-            "modal",
-            lambda s: self.loop_function(s, g),
-            lambda s: fine.loop_function(s, g),
-            slow,
-            tail,
-            drift_tol,
-            {"n_modes": self.n_modes, "second_n_modes": fine.n_modes, "residual": self.residual},
+        """Deprecated (0.3): :func:`shearopt.spectrum.discrete.modal_spectrum` (the plant
+        computes no spectra: the analyses ask it). Removed in 0.4."""
+        _deprecated(
+            "ModalModel.spectrum", "shearopt.spectrum.discrete.modal_spectrum(model, gains)"
         )
+        # a deprecated forwarder: the one upward import of this module, until 0.4
+        from .spectrum.discrete import modal_spectrum
+
+        return modal_spectrum(self, gains, drift_tol=drift_tol)
 
     def _jac_a(self, g: Gains) -> NDArray[Any]:
         z = np.zeros(self.n_states)

@@ -18,6 +18,7 @@ import numpy as np
 
 from shearopt import ArmParams, Gains, ModalModel, exact_spectrum
 from shearopt.fem import FEMModel
+from shearopt.spectrum.discrete import fem_spectrum, modal_spectrum
 from shearopt.spectrum.exact import far_field
 
 from .oracle.collocation import collocation_spectrum
@@ -156,7 +157,7 @@ def compare(p: ArmParams, g: Gains, fem: bool = True) -> Agreement:
     )
     out.n_compared = int(exw.size)
     out.verdicts["exact"] = ex.verdict
-    sm = ModalModel(p, 32).spectrum(g)
+    sm = modal_spectrum(ModalModel(p, 32), g)
     res = sm.values[sm.resolved]
     out.modal = _dist(
         window(res[np.abs(res.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor
@@ -164,7 +165,7 @@ def compare(p: ArmParams, g: Gains, fem: bool = True) -> Agreement:
     out.modal_missed = _dist(ex.oscillatory(2), res, floor)
     out.verdicts["modal"] = sm.verdict
     if fem and p.controller != "shear_rate":
-        sf = FEMModel(p, 64).spectrum(g)
+        sf = fem_spectrum(FEMModel(p, 64), g)
         rf = sf.values[sf.resolved]
         out.fem = _dist(
             window(rf[np.abs(rf.imag) <= 0.9 * omega_max], 0.9 * ex.region[1]), ex.values, floor

@@ -77,3 +77,28 @@ def test_old_simulate_path_warns_and_stays_callable():
         """
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_deprecated_spectrum_methods_forward_and_warn():
+    """ModalModel.spectrum, FEMModel.spectrum and LinearModel.spectrum (the plant
+    computed its own spectra, an upward import) warn and give what the analysis layer's
+    functions give, value for value."""
+    import numpy as np
+    import pytest
+
+    from shearopt import ArmParams, FEMModel, Gains, ModalModel
+    from shearopt.spectrum.discrete import fem_spectrum, linear_spectrum, modal_spectrum
+
+    p, g = ArmParams.paper(), Gains.paper_set_point()
+    mm, fm = ModalModel(p, 6), FEMModel(p, 8)
+    lin = mm.linearize(g)
+    for old, new in (
+        (lambda: mm.spectrum(g), lambda: modal_spectrum(mm, g)),
+        (lambda: fm.spectrum(g), lambda: fem_spectrum(fm, g)),
+        (lambda: lin.spectrum(), lambda: linear_spectrum(lin)),
+    ):
+        with pytest.warns(DeprecationWarning, match="removed in 0.4"):
+            a = old()
+        b = new()
+        np.testing.assert_array_equal(a.values, b.values)
+        assert a.verdict == b.verdict

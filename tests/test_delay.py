@@ -11,6 +11,7 @@ import pytest
 from shearopt import ArmParams, Gains, ModalModel, exact_spectrum
 from shearopt.delay import delay_margin, delay_margin_map, high_frequency_gain, small_delay_analysis
 from shearopt.sampled import sampled_loop
+from shearopt.spectrum.discrete import modal_spectrum
 
 PAPER = ArmParams.paper()
 G = Gains.paper_set_point()
@@ -28,7 +29,7 @@ def test_modal_delay_spectrum_matches_exact(changes):
     again, counted by the argument principle)."""
     p = PAPER.replace(**changes)
     ex = exact_spectrum(p, G, omega_max=5000.0)
-    sp = ModalModel(p, 24).spectrum(G)
+    sp = modal_spectrum(ModalModel(p, 24), G)
     win = (np.abs(sp.values.imag) < 4900) & (np.abs(sp.values.real) < 0.9 * ex.region[1])
     vals = sp.values[sp.resolved & win]
     assert vals.size >= 8

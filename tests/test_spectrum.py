@@ -12,6 +12,7 @@ from shearopt import ArmParams, Gains, ModalModel, exact_spectrum
 from shearopt.fem import FEMModel
 from shearopt.spectrum.asymptotics import chain, far_field_radius
 from shearopt.spectrum.characteristic import F_scaled, Loop
+from shearopt.spectrum.discrete import fem_spectrum, modal_spectrum
 from shearopt.spectrum.exact import _newton
 
 PAPER = ArmParams.paper()
@@ -136,7 +137,7 @@ def test_lag_drive_high_modes_lose_their_damping():
     assert sp.abscissa < 0  # every resolved mode decays
     assert sp.decay_rate == 0.0 and not sp.exponentially_stable
     assert sp.verdict == "not exponentially stable"
-    ms = ModalModel(p, 16).spectrum(g)
+    ms = modal_spectrum(ModalModel(p, 16), g)
     assert ms.verdict == "not exponentially stable"  # not the truncation's rate
 
 
@@ -148,7 +149,7 @@ def test_modal_resolved_values_are_exact_roots():
     for name in ("paper", "gauges", "strain", "lag", "payload", "viscous"):
         p, g = CASES[name]
         ex = exact_spectrum(p, g, omega_max=3e4)
-        sp = ModalModel(p, 32).spectrum(g)
+        sp = modal_spectrum(ModalModel(p, 32), g)
         inside = (np.abs(sp.values.imag) < 2.9e4) & (np.abs(sp.values.real) < 0.9 * ex.region[1])
         vals = sp.values[sp.resolved & inside]
         d = np.array([np.min(np.abs(ex.values - v)) / max(abs(v), 1e-9) for v in vals])
@@ -161,7 +162,7 @@ def test_modal_resolved_values_are_exact_roots():
     # The paper's loop at N = 32: the residual mode's spurious real value lies beyond the
     # proven far-field radius (no PDE eigenvalue there), the fast real root is off by
     # about 1e-4; neither may be reported resolved.
-    sp = ModalModel(PAPER, 32).spectrum(G)
+    sp = modal_spectrum(ModalModel(PAPER, 32), G)
     ex = exact_spectrum(PAPER, G, omega_max=3e4)
     strip = np.abs(sp.values.imag) < 3e4
     beyond = strip & (np.abs(sp.values.real) > ex.info["far_field"]["radius"])
@@ -177,7 +178,7 @@ def test_fem_top_modes_unresolved_low_modes_exact():
     not resolved; the resolved values are exact roots to 1e-6; the verdict is exact."""
     for name in ("paper", "lag", "viscous"):
         p, g = CASES[name]
-        sp = FEMModel(p, 64).spectrum(g)
+        sp = fem_spectrum(FEMModel(p, 64), g)
         top = np.argsort(-np.abs(sp.values.imag))[:4]
         assert not np.any(sp.resolved[top])
         ex = exact_spectrum(p, g, omega_max=3e4)
@@ -194,7 +195,7 @@ def test_slow_roots_to_1e11():
     ex = exact_spectrum(PAPER, G, omega_max=600.0).real()
     slow = ex[(ex > -10) & (ex < 0)]
     assert slow.size == 2
-    for sp in (ModalModel(PAPER, 32).spectrum(G), FEMModel(PAPER, 64).spectrum(G)):
+    for sp in (modal_spectrum(ModalModel(PAPER, 32), G), fem_spectrum(FEMModel(PAPER, 64), G)):
         got = np.sort(sp.values[sp.resolved & (np.abs(sp.values) < 10)].real)
         np.testing.assert_allclose(got, slow, rtol=1e-11)
 
@@ -206,8 +207,8 @@ def test_damped_exact_modal_fem_agree(damping):
     agree with the exact spectrum to 1e-6 on the low modes."""
     p = PAPER.replace(**damping)
     ex = exact_spectrum(p, G, omega_max=6000.0).oscillatory(4)
-    for model in (ModalModel(p, 32), FEMModel(p, 64)):
-        got = model.spectrum(G).oscillatory(4)
+    for got in (modal_spectrum(ModalModel(p, 32), G), fem_spectrum(FEMModel(p, 64), G)):
+        got = got.oscillatory(4)
         np.testing.assert_allclose(got, ex, rtol=1e-6)
 
 
@@ -255,7 +256,7 @@ def test_spectrum_export_and_verdicts():
         (lambda: exact_spectrum(PAPER.replace(damping_ratio=0.01), G), "damping_ratio"),
         (lambda: exact_spectrum(PAPER, [1.0, 2.0]), "gains"),
         (lambda: exact_spectrum("paper", G), "params"),
-        (lambda: ModalModel(PAPER, 4).spectrum([1.0, np.nan, 0.0]), "gains"),
+        (lambda: modal_spectrum(ModalModel(PAPER, 4), [1.0, np.nan, 0.0]), "gains"),
     ],
 )
 def test_bad_input(call, word):

@@ -40,6 +40,8 @@ def add(sub: Any) -> None:
 
 
 def run(ns: argparse.Namespace) -> int:
+    # the numerics on first use: the command line starts without them
+    from ..spectrum.discrete import fem_spectrum, modal_spectrum
     from ..spectrum.exact import exact_spectrum
 
     params, gains = o.params_of(ns), o.gains_of(ns)
@@ -51,11 +53,11 @@ def run(ns: argparse.Namespace) -> int:
     elif method == "modal":
         from ..model import ModalModel
 
-        sp = ModalModel(params, ns.n_modes).spectrum(gains)
+        sp = modal_spectrum(ModalModel(params, ns.n_modes), gains)
     else:
         from ..fem import FEMModel
 
-        sp = FEMModel(params, ns.elements).spectrum(gains)
+        sp = fem_spectrum(FEMModel(params, ns.elements), gains)
     ev = sp.values
     keep = (ev.imag >= 0) & (np.abs(ev.imag) <= ns.omega_max)
     rows = []

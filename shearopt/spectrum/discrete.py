@@ -29,12 +29,27 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..model import ModalModel
 from ..params import ArmParams, Gains
 from .asymptotics import Tail, tail_law
 from .characteristic import Loop
+from .exact import _tail
+from .loop_gain import high_frequency_gain
 from .result import DEFAULT_TOLERANCE, Spectrum
 
-__all__ = ["drift", "discrete_spectrum", "pde_tail", "refine_roots"]
+__all__ = [
+    "drift",
+    "discrete_spectrum",
+    "pde_tail",
+    "refine_roots",
+    "modal_spectrum",
+    "fem_spectrum",
+    "linear_spectrum",
+    "modal_delay_spectrum",
+    "cheb_generator",
+]
+
+Array = NDArray[Any]
 
 #: Relative drift between two resolutions below which a value counts as resolved. [-]
 DRIFT_TOL = 1e-6
@@ -91,8 +106,6 @@ def pde_tail(params: ArmParams, gains: Gains, n_from: int) -> Tail | None:
     except ValueError:
         return None
     if p.input_delay > 0:
-        from ..delay import high_frequency_gain
-
         hf = high_frequency_gain(p, gains)
         if hf["limsup"] >= 1.0:
             return Tail(
@@ -108,8 +121,6 @@ def pde_tail(params: ArmParams, gains: Gains, n_from: int) -> Tail | None:
                 {"loop_gain": {k: v for k, v in hf.items() if k != "peaks"}},
             )
         if zeta == 0:
-            from .exact import _tail
-
             return _tail(loop, p, _omega_of(p, n_from))
         loop = Loop.of(p.replace(damping_ratio=0.0, input_delay=0.0), gains)
     t = tail_law(loop, max(3, n_from))
@@ -190,3 +201,154 @@ def _band(tail: Tail | None, values: NDArray[Any]) -> float | None:
     z = np.asarray(tail.samples["re"]) + 1j * np.asarray(tail.samples["im"])
     z = z[np.isfinite(z)]
     return float(np.min(np.abs(z))) if z.size else None
+
+
+# ---------------------------------------------------------- the delayed modal loop
+def _cheb(m: int) -> tuple[Array, Array]:
+    """Chebyshev points x_j = cos(j pi / m) on [-1, 1] (x_0 = 1) and the differentiation
+    matrix (Trefethen, Spectral Methods in MATLAB, 2000, cheb.m)."""
+    j = np.arange(m + 1)
+    x = np.cos(np.pi * j / m)
+    c = np.where((j == 0) | (j == m), 2.0, 1.0) * (-1.0) ** j
+    dx = x[:, None] - x[None, :]
+    D = np.outer(c, 1.0 / c) / (dx + np.eye(m + 1))
+    D -= np.diag(D.sum(axis=1))
+    return x, D
+
+
+def cheb_generator(A0: Array, b: Array, kc: Array, tau: float, m: int) -> Array:
+    """The (n + m) x (n + m) pseudospectral generator of x' = A0 x + b v(t - tau),
+    v = kc . x: the history w(theta) = v(t + theta) at theta_j = tau (x_j - 1) / 2,
+    j = 1..m (w(0) = kc . x is algebraic)."""
+    n = A0.shape[0]
+    _, D = _cheb(m)
+    D = D * (2.0 / tau)  # d/dtheta on [-tau, 0]
+    G = np.zeros((n + m, n + m))
+    G[:n, :n] = A0
+    G[:n, n + m - 1] = b  # v(t - tau) = w(theta_m)
+    G[n:, :n] = np.outer(D[1:, 0], kc)
+    G[n:, n:] = D[1:, 1:]
+    return G
+
+
+def modal_delay_spectrum(
+    model: ModalModel, gains: Gains, drift_tol: float = 1e-6, m: int | None = None
+) -> Any:
+    """The closed-loop spectrum of the modal model with the input delay, as a Spectrum
+    (method 'modal'; see the module docstring)."""
+    p = model.params
+    tau = p.input_delay
+    gains = Gains.of(gains)
+    A0, b, C, _ = model.input_realization()
+    kc = -np.array([gains.k1, gains.k2, gains.k]) @ C
+    om_top = (
+        float(model.coef.omega[-2]) if model.coef.omega.size > 1 else float(model.coef.omega[0])
+    )
+    m = m or int(min(400, max(24, math.ceil(2.0 * om_top * tau) + 16)))
+
+    def roots(mm: int, mdl: ModalModel, a0: Array, bb: Array, kk: Array) -> Array:
+        ev = np.linalg.eigvals(cheb_generator(a0, bb, kk, tau, mm))
+        ev = ev[np.isfinite(ev)]
+        pol, last = refine_roots(lambda s: mdl.loop_function(s, gains), ev)
+        return np.asarray(pol[np.isfinite(last)])
+
+    v = _unique(roots(m, model, A0, b, kc))
+    v2 = _unique(roots(m + m // 2 + 8, model, A0, b, kc))
+    # keep the values two Chebyshev resolutions agree on
+    keep = np.array([np.min(np.abs(v2 - x)) <= 1e-9 * max(abs(x), 1.0) for x in v]) if v.size else v
+    v = v[keep.astype(bool)] if v.size else v
+    fine = model.second_resolution()
+    A2, b2, C2, _ = fine.input_realization()
+    kc2 = -np.array([gains.k1, gains.k2, gains.k]) @ C2
+    w = _unique(roots(m, fine, A2, b2, kc2))
+    tail = pde_tail(p, gains, max(3, model.n_modes // 2))
+    return discrete_spectrum(
+        v,
+        w,
+        "modal",
+        None,
+        None,
+        0.0,
+        tail,
+        drift_tol,
+        {
+            "n_modes": model.n_modes,
+            "second_n_modes": fine.n_modes,
+            "chebyshev_points": m,
+            "delay_method": "pseudospectral infinitesimal generator (Breda-Maset-Vermiglio)",
+        },
+    )
+
+
+def _unique(v: Array, tol: float = 1e-9) -> Array:
+    out: list[complex] = []
+    for z in sorted(v, key=lambda z: (abs(z), z.imag)):
+        if all(abs(z - o) > tol * max(abs(z), 1.0) for o in out):
+            out.append(complex(z))
+    return np.array(out, dtype=complex)
+
+
+# ---------------------------------------------------- spectra of the discretizations
+def modal_spectrum(model: Any, gains: Any, drift_tol: float = 1e-6) -> Spectrum:
+    """The closed-loop eigenvalues of a :class:`~shearopt.model.ModalModel` as a
+    :class:`~shearopt.Spectrum` (method 'modal'): a value is resolved when the 2N-mode
+    model reproduces it to ``drift_tol`` relative; slow roots are refined on its loop
+    function; ``decay_rate`` uses the PDE's law of the high modes. The linearization is
+    about the origin (saturation inactive); with an input delay, the pseudospectral
+    generator of the delay equation (:func:`modal_delay_spectrum`)."""
+    if model.params.input_delay > 0:
+        return modal_delay_spectrum(model, Gains.of(gains), drift_tol=drift_tol)  # type: ignore[no-any-return]
+    g = Gains(*map(float, model._gain_vector(gains)))
+    fine = model.second_resolution()
+    v = np.linalg.eigvals(model._jac_a(g))
+    w = np.linalg.eigvals(fine._jac_a(g))
+    slow = 0.5 * float(model.modes.omega[0])
+    tail = pde_tail(model.params, g, max(3, model.n_modes // 2))
+    return discrete_spectrum(
+        v,
+        w,
+        "modal",
+        lambda s: model.loop_function(s, g),
+        lambda s: fine.loop_function(s, g),
+        slow,
+        tail,
+        drift_tol,
+        {"n_modes": model.n_modes, "second_n_modes": fine.n_modes, "residual": model.residual},
+    )
+
+
+def fem_spectrum(model: Any, gains: Any, drift_tol: float = 1e-6) -> Spectrum:
+    """The closed-loop eigenvalues of a :class:`~shearopt.fem.FEMModel` as a Spectrum
+    (method 'fem'): resolved when the mesh with twice the elements reproduces them to
+    ``drift_tol`` relative (the top mesh modes are discretization artefacts and are
+    not); slow roots refined on its loop function; the PDE's law of the high modes as
+    the tail."""
+    gains = Gains.of(gains)
+    fine = model.second_resolution()
+    om, _ = model.structural_modes()
+    tail = pde_tail(model.params, gains, max(3, model.n_elements // 4))
+    return discrete_spectrum(
+        model.eigenvalues(gains),
+        fine.eigenvalues(gains),
+        "fem",
+        lambda x: model.loop_function(x, gains),
+        lambda x: fine.loop_function(x, gains),
+        0.5 * float(om[0]),
+        tail,
+        drift_tol,
+        {"n_elements": model.n_elements, "second_n_elements": fine.n_elements},
+    )
+
+
+def linear_spectrum(lin: Any, drift_tol: float | None = None) -> Spectrum:
+    """The eigenvalues of a :class:`~shearopt.linear.LinearModel` as a Spectrum. From
+    ``ModalModel.linearize``: :func:`modal_spectrum` of its model and gains. For a
+    system built by hand: method 'linear', every finite eigenvalue resolved (the system
+    is finite), with the dense solver's backward-error bound eps ||A||, no tail."""
+    if lin.origin is not None:
+        model, gains = lin.origin
+        kw = {} if drift_tol is None else {"drift_tol": drift_tol}
+        return modal_spectrum(model, gains, **kw)
+    ev = lin.eigenvalues()
+    unc = np.full(ev.shape, 1e-15 * float(np.abs(lin.A).max(initial=0.0)))
+    return Spectrum(ev, np.isfinite(ev), "linear", unc, info={"n_states": lin.n_states})

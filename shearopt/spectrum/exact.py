@@ -44,6 +44,7 @@ from .. import _validate as check
 from ..params import ArmParams, Gains
 from .asymptotics import FarField, Tail, far_field_radius, tail_law
 from .characteristic import F_scaled, Loop
+from .loop_gain import high_frequency_gain
 from .result import DEFAULT_TOLERANCE, Spectrum
 
 __all__ = ["exact_spectrum"]
@@ -618,8 +619,6 @@ def _tail(loop: Loop, params: ArmParams, omega_max: float) -> Tail:
         3, int(math.floor(math.sqrt(omega_max / math.sqrt(loop.alpha)) * loop.length / math.pi)) - 1
     )
     if loop.delay > 0:
-        from ..delay import high_frequency_gain
-
         hf = high_frequency_gain(params, Gains(loop.k, loop.k1, loop.k2))
         if hf["limsup"] >= 1.0:
             return Tail(
