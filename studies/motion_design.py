@@ -64,12 +64,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         runs["shaped (robust box)"] = {"method": "shaped", "scenarios": BOX}
         runs["zv (box, own gains)"] = {"method": "zv", "scenarios": BOX}
     designs: dict[str, MotionDesign] = {}
+    infeasible: dict[str, str] = {}
     rows = []
     todo = list(runs.items())
     while todo:
         name, kw = todo.pop(0)
         d = _design(cache, name.replace(" ", "_").replace("(", "").replace(")", ""), kw, ns.quick)
         if isinstance(d, str):
+            infeasible[name] = d
             rows.append(f"| {name} | - | - | - | - | - | - | infeasible: {d} |")
             continue
         designs[name] = d
@@ -155,6 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             }
             for k, v in designs.items()
         },
+        "infeasible": infeasible,
         "tradeoff": trade.to_dataframe().reset_index().to_dict(orient="records"),
         "unstable_frequency_errors": {
             str(n): [float(v) for v in freq["value"].values[~freq["stable"].sel(design=n).values]]

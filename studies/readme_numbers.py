@@ -174,18 +174,33 @@ def measure(study_dir: Path, tests: bool, python: str = sys.executable) -> list[
         "- Motion design of the 0.1 m move, 8 ms loop, gauges, 1 % damping, |V| <= 10 V "
         "(2 % tip settling; design model N = 12, certified = LMI at N and 2N and the FEM loop):",
         "",
-        "  | design | tip settling [s] | in the FEM [s] | certified | design time [s] |",
-        "  |---|---|---|---|---|",
-        f"  | paper gains, step | {opt['paper']['tip_settling_s']:.4f} | - | - | - |",
+        "  | design | tip settling, N = 12 [s] | at 2N = 24 [s] | in the FEM [s] | converged | certified | design time [s] |",
+        "  |---|---|---|---|---|---|---|",
+        f"  | paper gains, step | {opt['paper']['tip_settling_s']:.4f} | - | - | - | - | - |",
     ]
     for name in ("gains", "zv", "zvd", "zvdd", "ei", "filter", "shaped"):
         if name in d:
+            nom = d[name]["nominal"]
+            t_n, t_2n = nom["tip_settling_s"], nom.get("tip_settling_s_2N", float("nan"))
+            t_fem = d[name]["fem"][0].get("tip_settling_s", float("nan"))
+            # converged: N, 2N and the FEM within 2 % or two 8 ms samples of each other
+            tol = max(0.02 * t_n, 0.016)
+            conv = abs(t_2n - t_n) <= tol and abs(t_fem - t_n) <= tol
             lines.append(
-                f"  | {name} | {d[name]['nominal']['tip_settling_s']:.4f} | "
-                f"{d[name]['fem'][0].get('tip_settling_s', float('nan')):.4f} | {d[name]['certified']} | "
-                f"{d[name]['seconds']:.1f} |"
+                f"  | {name} | {t_n:.4f} | {t_2n:.4f} | {t_fem:.4f} | "
+                f"{'yes' if conv else '**no**'} | {d[name]['certified']} | {d[name]['seconds']:.1f} |"
             )
     robust = d.get("shaped (robust box)")
+    why = study.get("infeasible", {}).get("shaped (robust box)")
+    if robust is None and why is not None:
+        lines += [
+            "",
+            "- Robust shaped reference over payload 0-1, damping 0.25-2 %, drive lag 0-5 ms: no "
+            "design meets the spec over the box. The worst-case search "
+            "(`shearopt.design.worstcase`) finds scenarios it does not meet: "
+            f"{why.splitlines()[0][:400]} (0.2.0 claimed 0.230 s over 219 sampled scenarios: "
+            "a sampled worst case, withdrawn).",
+        ]
     if robust is not None:
         n = robust.get("scenarios_checked", "?")
         lines += [

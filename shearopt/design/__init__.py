@@ -16,6 +16,7 @@ if TYPE_CHECKING:  # the names, for type checkers
     from .metrics import design_metrics
     from .shaping import shape_reference
     from .spec import DEFAULT_PARAMS, DesignSpec
+    from .worstcase import WorstCase, worst_case
 
 _LAZY = {
     "certify": "certificate",
@@ -25,6 +26,8 @@ _LAZY = {
     "shape_reference": "shaping",
     "DEFAULT_PARAMS": "spec",
     "DesignSpec": "spec",
+    "worst_case": "worstcase",
+    "WorstCase": "worstcase",
 }
 
 __all__ = [
@@ -35,6 +38,8 @@ __all__ = [
     "GainDesign",
     "optimize_gains",
     "shape_reference",
+    "worst_case",
+    "WorstCase",
 ]
 
 
@@ -52,6 +57,7 @@ _SUBMODULES = (
     "shaping",
     "spec",
     "tradeoff",
+    "worstcase",
 )
 
 
