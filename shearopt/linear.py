@@ -126,3 +126,21 @@ class DiscreteModel:
 
     def spectral_radius(self) -> float:
         return float(np.max(np.abs(np.linalg.eigvals(self.Ad))))
+
+    def to_control(self) -> Any:
+        """A discrete-time python-control ``StateSpace`` with ``dt = sample_time`` (needs
+        the ``control`` package: ``pip install 'shearopt[control]'``)."""
+        try:
+            import control  # optional dependency
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("to_control() needs python-control: pip install control") from exc
+        return control.ss(
+            self.Ad,
+            self.Bd,
+            self.C,
+            self.D,
+            self.sample_time,
+            states=list(self.state_names),
+            inputs=list(self.input_names),
+            outputs=list(self.output_names),
+        )

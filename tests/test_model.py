@@ -194,3 +194,19 @@ def test_equal_models_share_one_build(monkeypatch):
     # a model above _BUILT_MODES is built every time, not kept
     big = M.ModalModel(p, M._BUILT_MODES + 1)
     assert (p, M._BUILT_MODES + 1, True) not in M._BUILT and big.modes.omega.flags.writeable
+
+
+def test_discrete_model_to_control():
+    """DiscreteModel.to_control(): python-control's own c2d of the continuous system
+    (zero-order hold, an independent discretization) has the same Ad, Bd, and the
+    exported system keeps dt and the names."""
+    import control
+
+    m = ModalModel(ArmParams.paper(), 4)
+    lin = m.linearize(Gains(0.85, 79.2, 0.5))
+    d = lin.discretize(0.008)
+    sys = d.to_control()
+    assert sys.dt == 0.008 and sys.state_labels == list(d.state_names)
+    ref = control.c2d(lin.to_control(), 0.008, method="zoh")
+    np.testing.assert_allclose(sys.A, ref.A, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(sys.B, ref.B, rtol=1e-9, atol=1e-12)
