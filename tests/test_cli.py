@@ -216,3 +216,23 @@ def test_delay_refuses_an_input_delay_it_would_ignore(capsys):
     assert main(["delay", "--input-delay", "0.001"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--input-delay" in err[0]
+
+
+def test_map_default_axes_are_the_ones_help_shows():
+    """'map' without --k1 used a 40-point k1 axis while --help said 'default: None'
+    (issue 26): the help now shows the axis string, and that string is what is used."""
+    import re
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices["map"]
+    text = sub.format_help()
+    ns = parser.parse_args(["map"])
+    for opt, dest in (("--k", "k"), ("--k1", "k1"), ("--k2", "k2")):
+        shown = re.search(rf"^\s+{opt} \S+\s+.*\(default: ([^)]+)\)$", text, re.M).group(1)
+        used = getattr(ns, dest)
+        if ":" in shown:
+            a, b, n = shown.split(":")
+            expect = np.linspace(float(a), float(b), int(n))
+        else:
+            expect = np.array([float(shown)])
+        np.testing.assert_array_equal(np.atleast_1d(used), expect)

@@ -51,10 +51,7 @@ def run(ns: argparse.Namespace) -> int:
     from ..maps import stability_map
 
     params = o.params_of(ns)
-    d = Gains.paper_set_point()
-    k = ns.k if ns.k is not None else np.linspace(0.0, 5.0, 41)
-    k1 = ns.k1 if ns.k1 is not None else np.linspace(10.0, 400.0, 40)
-    k2 = ns.k2 if ns.k2 is not None else np.array([d.k2])
+    k, k1, k2 = ns.k, ns.k1, ns.k2  # the axes (defaults: options.SWEEP_DEFAULTS, in --help)
     if ns.var == "delay_margin" and ns.loop == "sampled":
         raise ValueError("--var delay_margin is a continuous-loop variable: use --loop continuous")
     if ns.store is not None:

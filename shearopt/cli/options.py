@@ -230,10 +230,16 @@ def add_arm(
         )
 
 
+#: the axes of a sweep when none is given (parsed like the user's, shown in --help)
+SWEEP_DEFAULTS = {"k": "0:5:41", "k1": "10:400:40", "k2": "0.5"}
+
+
 def add_gains(
     p: argparse.ArgumentParser, sweep: bool = False, defaults: Gains | None = None
 ) -> None:
-    """--k, --k1, --k2: numbers, or axes ('start:stop:num', comma lists) for a sweep."""
+    """--k, --k1, --k2: numbers, or axes ('start:stop:num', comma lists) for a sweep
+    (default axes SWEEP_DEFAULTS: argparse parses a string default with the option's
+    type, so --help shows the axis that is used)."""
     d = defaults or Gains.paper_set_point()
     g = p.add_argument_group(
         "gains" + (" (a number or an axis 'start:stop:num' / 'a,b,c')" if sweep else "")
@@ -246,7 +252,10 @@ def add_gains(
         opt = f"--{name}"
         kind = axis(opt, unit) if sweep else number(opt, unit)
         g.add_argument(
-            opt, type=kind, default=getattr(d, name) if not sweep else None, help=f"{text} [{unit}]"
+            opt,
+            type=kind,
+            default=SWEEP_DEFAULTS[name] if sweep else getattr(d, name),
+            help=f"{text} [{unit}]",
         )
 
 
