@@ -346,3 +346,37 @@ def test_screened_tail_law_gives_the_same_map_as_the_full_law(case, monkeypatch)
     for name in screened.data_vars:
         a, b = screened[name].values, full[name].values
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+
+
+def test_sampled_map_with_kelvin_voigt_damping():
+    """Kelvin-Voigt damping makes the modes beyond N decay so fast that exp(-T b / 2)
+    underflows to 0 (0.2.0: 'math domain error' at the default N = 16). The map's rate
+    equals ln of the spectral radius of the 16-mode sampled loop over T (an independent
+    dense computation)."""
+    p = ArmParams.paper().replace(kelvin_voigt=1e-4)
+    ds = stability_map(p, k=[0.5, 0.85], k1=[79.2], k2=[0.5], sample_time=0.008, progress=False)
+    lp = sampled_loop(p, 0.008, 16)
+    for k in (0.5, 0.85):
+        pt = ds.sel(k=k, k1=79.2, k2=0.5)
+        rho = lp.spectral_radius(Gains(k, 79.2, 0.5))
+        assert bool(pt.stable) and float(pt.rate) == pytest.approx(np.log(rho) / 0.008, rel=1e-8)
+
+
+@pytest.mark.parametrize("kernel", ["dense", "structured"])
+def test_nyquist_root_counts_as_oscillatory(kernel):
+    """A real negative z (the loop alternating sign every sample) is the Nyquist
+    oscillation, whichever sign of zero its imaginary part rounds to: at k = -5,
+    k1 = 1e15 the least damped value is z = -0.9934..., zeta = -ln|z| / |ln z| < 0 by
+    the dense eigenvalues of the 8-mode sampled loop; the structured kernel's
+    continuation gave it Im = -0 and reported the arm's 0.0100 with reason 0."""
+    p = ArmParams.paper().replace(damping_ratio=0.01)
+    g = Gains(-5.0, 1e15, 0.5)
+    ds = stability_map(
+        p, k=[-5.0], k1=[20.0, 1e15], k2=[0.5], sample_time=0.008, kernel=kernel,
+        n_modes=8, progress=False,
+    )  # fmt: skip
+    z = np.linalg.eigvals(sampled_loop(p, 0.008, 8).closed_loop(g))
+    zn = z[(z.real < 0) & (np.abs(z.imag) < 1e-9)]
+    lam = (np.log(np.abs(zn)) + 1j * np.pi) / 0.008
+    z_ref = float(np.min(-lam.real / np.abs(lam)))
+    assert float(ds.zeta_min.sel(k1=1e15).item()) == pytest.approx(z_ref, rel=1e-6)

@@ -85,6 +85,7 @@ class _Prepared:
     fn2: Any  # 2N modes
     omega1: float
     tail_rho: float  # sampled: bound of |z| of the modes beyond N
+    tail_rate: float  # sampled: the same as a rate, -b_min / 2 (no underflow of exp) [s^-1]
     poles: NDArray[Any]  # open-loop poles of D_N (modal; sampled: rigid and modal too)
     poles2: NDArray[Any]  # the same of D_2N
 
@@ -95,7 +96,7 @@ def prepare(cfg: MapConfig) -> _Prepared:
     p = cfg.params.replace(voltage_limit=None)
     model = ModalModel(p, cfg.n_modes, residual=cfg.residual)
     fine = ModalModel(p, cfg.n_check, residual=cfg.residual)
-    tail_rho = 1.0
+    tail_rho, tail_rate = 1.0, 0.0
     if cfg.sample_time is None:
         m0, mg, mq = model.gain_polynomial()
         names = model.state_names
@@ -110,7 +111,8 @@ def prepare(cfg: MapConfig) -> _Prepared:
         fn = SampledLoopFunction.of(loop.Ad, loop.Bd, loop.Cy, loop.state_names, False)
         fn2 = SampledLoopFunction.of(loop2.Ad, loop2.Bd, loop2.Cy, loop2.state_names, False)
         b = modal_damping(p, fine.coef.omega[cfg.n_modes : cfg.n_check])
-        tail_rho = float(np.exp(-T * b.min() / 2)) if b.size else 1.0
+        tail_rate = float(-b.min() / 2) if b.size else 0.0
+        tail_rho = float(np.exp(T * tail_rate))  # 0 for Kelvin-Voigt-damped modes
     # Diagonal scaling: lengths by l, modal q by omega (blocks read [0, omega; -omega, ...]).
     om = model.coef.omega
     d = np.ones(m0.shape[0])
@@ -120,7 +122,9 @@ def prepare(cfg: MapConfig) -> _Prepared:
     m0s = m0 * d[None, :] / d[:, None]
     mgs = mg * d[None, None, :] / d[None, :, None]
     mqs = mq * d[None, None, None, :] / d[None, None, :, None]
-    return _Prepared(m0s, mgs, mqs, fn, fn2, float(om[0]), tail_rho, fn.poles(), fn2.poles())
+    return _Prepared(
+        m0s, mgs, mqs, fn, fn2, float(om[0]), tail_rho, tail_rate, fn.poles(), fn2.poles()
+    )
 
 
 def _eigvals(cfg: MapConfig, gains: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any]]:

@@ -40,7 +40,6 @@ pole and resolved against the 2N loop's poles (:func:`_decoupled`).
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 from typing import Any
 
@@ -226,8 +225,14 @@ def _rates(v: NDArray[Any], sampled: bool, T: float) -> NDArray[Any]:
     """Continuous-time values of roots v: v itself, or ln(z) / T (sampled). [s^-1]"""
     if not sampled:
         return v
+    z = np.where(np.abs(v) == 0, 1e-300, v).astype(complex)
+    # a real negative z (the Nyquist oscillation, z^j alternating) is on the branch cut:
+    # rounding its imaginary part to -0 or -1e-18 would give -i pi / T and drop it from
+    # the upper half plane. Every such z is taken with Im = +0 (ln z = ln|z| + i pi).
+    cut = (z.real < 0) & (np.abs(z.imag) <= 1e-12 * np.abs(z))
+    z = np.where(cut, z.real + 0j, z)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.log(np.where(np.abs(v) == 0, 1e-300, v).astype(complex)) / T  # type: ignore[no-any-return]
+        return np.log(z) / T  # type: ignore[no-any-return]
 
 
 def _newton(
@@ -435,7 +440,8 @@ def compute_chunk(
     dec_drift = drift_rate[rows, i_dec]
     # tail of the PDE loop
     if sampled:
-        tail = np.full(v.shape[0], math.log(pr.tail_rho) / float(cfg.sample_time or 1.0))
+        # ln(exp(-T b / 2)) / T without the exp (it underflows to 0 for Kelvin-Voigt modes)
+        tail = np.full(v.shape[0], pr.tail_rate)
     else:
         n_from = max(3, cfg.n_modes // 2)
         tail = _tails(cfg.params, g[:, 0], n_from, np.where(any_res, rate, np.nan))
