@@ -440,7 +440,18 @@ def _continuous(
         gv = np.array(gains.as_array())
         umid = 0.5 * (u[:-1] + u[1:])
         for i in range(nt - 1):
-            z[i + 1] = np.array(integ(x0=z[i], p=np.concatenate([umid[i], gv]))["xf"]).ravel()
+            try:
+                z[i + 1] = np.array(integ(x0=z[i], p=np.concatenate([umid[i], gv]))["xf"]).ravel()
+            except RuntimeError as exc:  # CVODES gives up (CV_TOO_MUCH_WORK) on a blow-up
+                if not unstable:
+                    raise RuntimeError(
+                        f"the saturated loop could not be integrated over t = {t[i]:.6g} .. "
+                        f"{t[i + 1]:.6g} s (CVODES: {str(exc).splitlines()[-1][:200]}), although "
+                        "its linearization is stable; try a smaller dt [s]"
+                    ) from None
+                z[i + 1] = np.nan  # an unstable loop growing past what CVODES can follow
+                end = i + 2
+                break
             # the saturated model's tip and cart are the same linear rows of the state
             if not np.all(np.abs(pos_rows @ z[i + 1] + pos_feed[i + 1]) <= bound):
                 end = i + 2

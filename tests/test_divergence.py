@@ -307,3 +307,15 @@ def test_shaper_design_on_a_diverging_loop_says_so():
 
     with pytest.raises(RuntimeError, match=r"diverges at t = .* s"):
         design_motion(DAMPED, method="zv", gains=G_DIVERGING, quick=True, n_modes=4)
+
+
+def test_saturated_unstable_loop_is_flagged_not_a_casadi_error():
+    """With a voltage limit the loop is integrated by CVODES, which gives up
+    (CV_TOO_MUCH_WORK) on an unstable loop's blow-up; that is divergence under the policy
+    (raise, or a flagged trace), not CasADi's raw error (review of issue 21)."""
+    p = ArmParams.paper().replace(voltage_limit=10.0)
+    g = Gains(-0.5, 79.2, 0.5)
+    r = simulate(p, g, t_final=0.5, on_divergence="flag")
+    assert r.diverged and r.unstable and np.all(np.isfinite(r.tip))
+    with pytest.raises(RuntimeError, match="diverged"):
+        simulate(p, g, t_final=0.5)
