@@ -86,18 +86,21 @@ class Boundary:
 MIN_OMEGA = 16
 
 
-def _check_size(n_omega: int) -> None:
+def _check_size(n_omega: int, omega_max: float = 2e4) -> None:
     """Refuse a frequency grid beyond the memory or work budget, before allocating it.
 
     Measured with tracemalloc (paper's arm, ('k', 'k1') at k2 = 0.5, omega_max = 2e4
     rad/s): the peak is 684 B per frequency sample at n_omega = 1e5, 1e6 and 4e6 (the
     grid, F0 and the three gain pieces at complex s and their temporaries, the 2 x 2
     solves), and the time 13-14 us per sample there (55 s at 4e6; 1e7, the most that
-    ``exact_stable_map`` asks, is about 140 s and 6.4 GiB)."""
-    hint = f"use fewer frequency samples (n_omega = {n_omega} [-])"
-    what = f"stability_boundary with n_omega = {n_omega} [-]"
+    ``exact_stable_map`` asks, is about 140 s and 6.4 GiB). A sample costs more at
+    larger |s| (the characteristic function's series): measured at the default grid,
+    0.18 s at omega_max = 2e4, 0.44 s at 1e6, 3.7 s at 1e8, 45 s at 1e10 and 81 s at
+    1e15 rad/s, bounded by the factor max(1, (omega_max / 2e4)^0.4)."""
+    hint = f"use fewer frequency samples (n_omega = {n_omega} [-]) or a smaller omega_max [rad/s]"
+    what = f"stability_boundary with n_omega = {n_omega} [-] up to omega_max = {omega_max:g} rad/s"
     check_memory(700.0 * n_omega, what, hint)
-    check_work(14e-6 * n_omega, what, hint)
+    check_work(14e-6 * n_omega * max(1.0, (omega_max / 2e4) ** 0.4), what, hint)
 
 
 def _pieces(params: ArmParams, s: NDArray[Any]) -> dict[str, NDArray[Any]]:
@@ -149,7 +152,7 @@ def stability_boundary(
     fixed = {name: check.real(name, val, _UNITS[name]) for name, val in fixed.items()}
     omega_max = check.real("omega_max", omega_max, "rad s^-1", lo=0.0, lo_open=True)
     n_omega = check.integer("n_omega", n_omega, lo=MIN_OMEGA)
-    _check_size(n_omega)
+    _check_size(n_omega, omega_max)
     fname, fval = next(iter(fixed.items()))
     om = np.unique(
         np.concatenate(

@@ -51,7 +51,7 @@ from .divergence import (
 from .model import _deprecated, modal_damping
 from .params import ArmParams, Gains
 from .references import SetPoint, reference_samples
-from .resources import check_memory
+from .resources import check_memory, check_work
 
 __all__ = ["FEMModel", "FEMResponse", "fem_held_plant"]
 
@@ -497,6 +497,15 @@ class FEMModel:
             f"FEMModel.simulate up to t_final = {t_final:g} s at dt = {dt:g} s ({nt} time "
             f"points of {nz} states)",
             "shorten t_final [s] or coarsen dt [s]",
+        )
+        # the work: the transition's expm and the eigen-decompositions grow like
+        # n_elements^3 (measured 0.5 s at 128, 1.3 s at 256, 35 s at 500 elements for
+        # 0.1 s of response; bounded by 3e-7 s n^3), the steps like nt nz^2
+        check_work(
+            3e-7 * self.n_elements**3 + 2e-9 * nt * nz * nz,
+            f"FEMModel.simulate with {self.n_elements} elements up to t_final = {t_final:g} s",
+            "use fewer elements (n_elements [-]; 64 resolve the low modes to 1e-6) or a "
+            "shorter t_final [s]",
         )
         unstable, rate = continuous_growth(A)
         t = np.linspace(0.0, t_final, nt)

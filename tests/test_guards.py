@@ -263,3 +263,29 @@ def test_map_chunk_memory_refused(monkeypatch):
     monkeypatch.setenv("SHEAROPT_MEMORY_BUDGET", "2G")
     with pytest.raises(MemoryBudgetError, match=r"chunk_size = 10000000 \[-\]"):
         stability_map(P, k=BIG_AXES["k"], k1=BIG_AXES["k1"], chunk_size=10**7, progress=False)
+
+
+def test_boundary_huge_omega_max_refused_by_default():
+    """The cost of a frequency sample grows with |s|: omega_max = 1e15 rad/s ran 81 s
+    (review of issue 21); refused before any work, naming omega_max."""
+    from shearopt import ArmParams
+    from shearopt.boundary import stability_boundary
+    from shearopt.resources import WorkBudgetError
+
+    with pytest.raises(WorkBudgetError, match="omega_max"):
+        stability_boundary(ArmParams.paper(), {"k2": 0.5}, omega_max=1e15)
+
+
+def test_fem_simulation_with_many_elements_refused_by_default():
+    """FEMModel(P, 2000).simulate ran for minutes (review of issue 21): its work grows
+    like n_elements^3; refused before the transition matrix is built, naming the
+    elements."""
+    from shearopt import ArmParams, Gains
+    from shearopt.fem import FEMModel
+    from shearopt.references import SetPoint
+    from shearopt.resources import WorkBudgetError
+
+    with pytest.raises(WorkBudgetError, match="elements"):
+        FEMModel(ArmParams.paper(), 2000).simulate(
+            Gains(0.85, 79.2, 0.5), SetPoint(0.1), t_final=0.1
+        )
