@@ -319,3 +319,24 @@ def test_saturated_unstable_loop_is_flagged_not_a_casadi_error():
     assert r.diverged and r.unstable and np.all(np.isfinite(r.tip))
     with pytest.raises(RuntimeError, match="diverged"):
         simulate(p, g, t_final=0.5)
+
+
+@pytest.mark.parametrize(
+    "kw, word",
+    [
+        ({"gains": np.array([[np.nan, 79.2, 0.5]])}, "gains"),
+        ({"gains": np.zeros((3, 2))}, "gains"),
+        ({"t_final": -1.0}, "t_final"),
+        ({"t_final": float("nan")}, "t_final"),
+        ({"reference": np.array([np.nan, 0.1])}, "reference"),
+        ({"reference": "0.1"}, "reference"),
+    ],
+)
+def test_batched_simulate_refuses_bad_input_by_name(kw, word):
+    """BatchedLoop.simulate: a NaN gain was a raw LinAlgError, t_final = -1 'negative
+    dimensions', a NaN reference 'diverged at t = 0' (review of issue 21)."""
+    loop = BatchedLoop(ArmParams.paper().replace(damping_ratio=0.01), 0.008, 8)
+    args = {"gains": np.array([[0.85, 79.2, 0.5]]), "reference": np.full(10, 0.1), "t_final": 0.1}
+    args.update(kw)
+    with pytest.raises(ValueError, match=word):
+        loop.simulate(**args)

@@ -135,10 +135,21 @@ class BatchedLoop:
 
         check.choice("on_divergence", on_divergence, ON_DIVERGENCE)
         hp, T, p = self.hp, self.sample_time, self.params
-        g = np.atleast_2d(np.asarray(gains, dtype=float))
+        g = np.atleast_2d(check.array("gains", gains, "V m^2, V/m, V/(m s)", ndim=None))
+        if g.ndim != 2 or g.shape[1] != 3:
+            raise ValueError(
+                f"gains must have shape (P, 3) = (k, k1, k2) per candidate, got {g.shape}"
+            )
         P = g.shape[0]
+        t_final = check.real("t_final", t_final, "s", lo=T, finite=True)
         n_s = int(np.floor(t_final / T + 1e-9))
-        ref = np.atleast_2d(np.asarray(reference, dtype=float))
+        ref = np.atleast_2d(check.array("reference", reference, "m", ndim=None))
+        if ref.ndim != 2 or ref.shape[0] not in (1, P):
+            raise ValueError(
+                f"reference must have shape (n_ref,) or (P, n_ref) = ({P}, n_ref) [m], got {ref.shape}"
+            )
+        if filters is not None:
+            filters = check.array("filters", filters, "-", ndim=None)
         if ref.shape[0] == 1:
             ref = np.broadcast_to(ref, (P, ref.shape[1]))
         idx = np.minimum(np.arange(n_s + 1), ref.shape[1] - 1)

@@ -379,7 +379,10 @@ def _check_size(
     held = (
         43.0 * n_points + 2.0 * n_gains if (store is None or nc_path is not None) else 2.0 * n_gains
     )
-    remedy = "pass store='map.zarr' to stream it to disk, or use fewer axis values"
+    remedy = (
+        "pass store='map.zarr' (command line: --store map.zarr) to stream it to disk, "
+        "or use fewer axis values"
+    )
     if store is None or nc_path is not None:
         check_memory(held, f"a {n_points}-point map held in memory", remedy)
     check_memory(
