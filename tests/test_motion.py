@@ -227,3 +227,63 @@ def test_design_package_imports_its_stages_on_first_use():
         "assert sorted(d.__all__) == sorted(n for n in d.__all__ if n in dir(d))"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# -- issue 25, item 5: a box too large for the spec -------------------------------------
+
+# 0.1 % damping is far below what the gains search can settle within the spec: the box
+# is clearly too large; the nominal damping is 1 % (DEFAULT_PARAMS)
+WIDE_DAMPING = {"damping_ratio": (0.001, 0.02)}
+
+
+def test_a_box_too_large_raises_when_asked_to():
+    with pytest.raises(RuntimeError, match="no candidate|not met"):
+        design_motion(method="gains", scenarios=WIDE_DAMPING, quick=True, on_infeasible_box="raise")
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [({"on_infeasible_box": "grow"}, "on_infeasible_box"), ({"box_steps": 0}, "box_steps")],
+)
+def test_box_options_bad_input_names_the_parameter(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        design_motion(scenarios=WIDE_DAMPING, **kwargs)
+
+
+@pytest.mark.slow
+def test_a_box_too_large_shrinks_to_a_sub_box_the_design_meets():
+    from shearopt.design.scenarios import feasible, metrics_list
+    from shearopt.design.worstcase import worst_case
+
+    d = design_motion(method="gains", scenarios=WIDE_DAMPING, quick=True, box_steps=3)
+    assert d.box_requested == {"damping_ratio": [0.001, 0.02]}
+    assert d.box_scale is not None and 0.0 < d.box_scale < 1.0
+    # the sub-box: the requested box shrunk toward the nominal 1 % by box_scale
+    lo, hi = d.box["damping_ratio"]
+    p0 = DEFAULT_PARAMS.damping_ratio
+    assert lo == pytest.approx(p0 + d.box_scale * (0.001 - p0))
+    assert hi == pytest.approx(p0 + d.box_scale * (0.02 - p0))
+    assert [t["met"] for t in d.box_tried][0] is False  # the requested box was tried
+    assert "not met over the requested box" in d.box_note
+    assert f"{100 * d.box_scale:.0f} % of it" in d.box_note
+    # the design meets the spec at the worst point an independent search of the sub-box
+    # finds (another seed than the design's own oracle)
+    wc = worst_case(d, d.box, "tip_settling", seed=7)
+    assert wc.point["damping_ratio"] >= lo and wc.point["damping_ratio"] <= hi
+    (m,) = metrics_list(
+        d.params,
+        [wc.point],
+        d.gains,
+        d.reference,
+        d.spec,
+        T,
+        d.n_modes,
+        d.target,
+        None,
+        3 * d.spec.t_final,
+    )
+    assert feasible(m, d.spec), m
+    assert d.certified
+    # the sub-box survives the JSON round trip
+    back = MotionDesign.from_json(d.to_json())
+    assert (back.box, back.box_scale, back.box_note) == (d.box, d.box_scale, d.box_note)

@@ -148,6 +148,8 @@ def design_motion(
     seed: int = 0,
     fem_elements: int = 32,
     horizon: float | None = None,
+    on_infeasible_box: str = "shrink",
+    box_steps: int = 4,
 ) -> MotionDesign:
     """A certified motion design for the set-point move of the digital loop.
 
@@ -186,11 +188,22 @@ def design_motion(
     horizon : float, optional
         Length of the shaped reference ('shaped'); default 0.6 s, then 1.2 s when the
         LP cannot settle within 0.6 s. [s]
+    on_infeasible_box : {'shrink', 'raise'}
+        When no design meets the specification over a scenario box: 'shrink' returns
+        the design for the largest sub-box found that it does meet, the box shrunk
+        toward the nominal point by a bisection on a scale factor s in (0, 1] (per
+        axis, lo_s = p0 + s (lo - p0), hi_s = p0 + s (hi - p0), p0 the nominal value
+        of the field), saying so in ``box_note``, ``box_scale`` and ``box``;
+        'raise' raises the RuntimeError of the requested box. [-]
+    box_steps : int
+        Bisection steps of 'shrink' (the scale is found to 2^-box_steps). [-]
 
     Raises
     ------
     RuntimeError
-        When the specification cannot be met (no design is returned then).
+        When the specification cannot be met (no design is returned then): without a
+        box, with on_infeasible_box='raise', or when even the box shrunk to
+        2^-box_steps of its size fails.
     """
     from .. import _validate as check
 
@@ -225,6 +238,129 @@ def design_motion(
             spec,
             rho_max=check.real("rho_max", rho_max, "-", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
         )
+    check.choice("on_infeasible_box", on_infeasible_box, ("shrink", "raise"))
+    box_steps = check.integer("box_steps", box_steps, lo=1, hi=20)
+    settings: dict[str, Any] = {
+        "base": base,
+        "method": method,
+        "T": T,
+        "spec": spec,
+        "target": target,
+        "n_modes": n_modes,
+        "quick": quick,
+        "shaper_grid": shaper_grid,
+        "n_random": n_random,
+        "n_validation": n_validation,
+        "seed": seed,
+        "fem_elements": fem_elements,
+        "horizon": horizon,
+        "t0": t0,
+    }
+    if not isinstance(scenarios, dict):
+        return _design(scenarios=scenarios, gains=gains, reuse={}, **settings)
+    box = {k: (float(v[0]), float(v[1])) for k, v in scenarios.items()}
+    scenario_sets(box, n_random=0)  # the box's fields and bounds checked before any work
+    reuse: dict[str, Any] = {}
+    try:
+        d = _design(scenarios=box, gains=gains, reuse=reuse, **settings)
+        d.box_requested, d.box_scale = d.box, 1.0
+        return d
+    except RuntimeError as exc:
+        if on_infeasible_box == "raise":
+            raise
+        first = exc
+    return _shrink_box(box, first, gains, reuse, box_steps, settings)
+
+
+def _scaled_box(
+    box: dict[str, tuple[float, float]], nominal: ArmParams, s: float
+) -> dict[str, tuple[float, float]]:
+    """The box shrunk toward the nominal point by s per axis. [the fields' units]"""
+    out = {}
+    for k, (lo, hi) in box.items():
+        p0 = float(getattr(nominal, k))
+        out[k] = (p0 + s * (lo - p0), p0 + s * (hi - p0))
+    return out
+
+
+def _shrink_box(
+    box: dict[str, tuple[float, float]],
+    first: RuntimeError,
+    gains: Gains | None,
+    reuse: dict[str, Any],
+    steps: int,
+    settings: dict[str, Any],
+) -> MotionDesign:
+    """The design for the largest sub-box found by bisection on the scale s (the
+    requested box failed with ``first``). Robust gains found stable over a larger box
+    (kept in ``reuse``) are stable over every sub-box and are reused, so a step repeats
+    only the stages after the gains."""
+    base: ArmParams = settings["base"]
+    s_ok, s_bad = 0.0, 1.0
+    best: MotionDesign | None = None
+    tried: list[dict[str, Any]] = [{"scale": 1.0, "met": False, "reason": str(first)}]
+    last = first
+    for _ in range(steps):
+        s = 0.5 * (s_ok + s_bad)
+        sub = _scaled_box(box, base, s)
+        g = gains
+        if g is None and reuse.get("gains_scale", 0.0) >= s:
+            g = reuse["gains"]  # stable over a larger box, so over this one
+        reuse["scale"] = s
+        try:
+            d = _design(scenarios=sub, gains=g, reuse=reuse, **settings)
+        except RuntimeError as exc:
+            tried.append({"scale": s, "met": False, "reason": str(exc)})
+            s_bad, last = s, exc
+            continue
+        tried.append({"scale": s, "met": True, "reused_gains": g is not None and gains is None})
+        s_ok, best = s, d
+        if g is not None and gains is None:
+            # the gains were designed for a larger box: the design keeps them
+            best.log.append({"stage": "box", "gains_from_scale": reuse["gains_scale"]})
+    if best is None:
+        raise RuntimeError(
+            f"{first} -- and the box shrunk toward the nominal point to scale {s_bad:.3g} "
+            f"of its size (bisection, {steps} steps) fails too: {last}"
+        ) from first
+    nom = {k: float(getattr(base, k)) for k in box}
+    met = {k: [float(a), float(b)] for k, (a, b) in _scaled_box(box, base, s_ok).items()}
+    best.box = met
+    best.box_requested = {k: [float(a), float(b)] for k, (a, b) in box.items()}
+    best.box_scale = s_ok
+    best.box_tried = tried
+    best.box_note = (
+        f"the spec is not met over the requested box; met over {100 * s_ok:.0f} % of it "
+        f"(scale {s_ok:.3g} of each axis' extent from the nominal point {nom}): the box "
+        f"{met}. The largest scale that meets it lies in [{s_ok:.3g}, {s_bad:.3g}) "
+        f"(bisection, {steps} steps). Requested box: {first}"
+    )
+    best.seconds = time.perf_counter() - settings["t0"]
+    return best
+
+
+def _design(
+    base: ArmParams,
+    method: str,
+    scenarios: Any,
+    T: float,
+    spec: DesignSpec,
+    target: float,
+    n_modes: int,
+    gains: Gains | None,
+    quick: bool,
+    shaper_grid: bool,
+    n_random: int,
+    n_validation: int,
+    seed: int,
+    fem_elements: int,
+    horizon: float | None,
+    t0: float,
+    reuse: dict[str, Any],
+) -> MotionDesign:
+    """design_motion for one scenario set or box (the arguments checked); robust
+    gains found for a box are kept in ``reuse`` ('gains', 'gains_scale' = 1 for the
+    box itself, set by the caller for a sub-box)."""
     design_set, check_set, valid_set = scenario_sets(
         scenarios,
         n_random=n_random // 2 if quick else n_random,
@@ -243,6 +379,9 @@ def design_motion(
         gains, _ = robust_gains(
             nominal, design_set, check_set, T, n_modes, spec, seed, log, scenarios, target
         )
+        scale = reuse.get("scale", 1.0)
+        if scale >= reuse.get("gains_scale", 0.0):
+            reuse["gains"], reuse["gains_scale"] = gains, scale
         log.append({"stage": "gains", "seconds": time.perf_counter() - ts})
     elif gains is None and method != "filter":
         ts = time.perf_counter()

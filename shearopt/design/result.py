@@ -60,7 +60,18 @@ class MotionDesign:
         'value_2N', 'point', 'evaluations', 'method'. [s]
     box : dict or None
         The box the design meets (the requested one, or a sub-box: ``box_note``).
+        [the fields' units]
     box_note : str or None
+        Set when the specification is not met over the requested box: what was
+        requested, the sub-box met and the scale (``design_motion(on_infeasible_box=
+        'shrink')``).
+    box_requested : dict or None
+        The box asked for. [the fields' units]
+    box_scale : float or None
+        The sub-box's scale toward the nominal point, per axis (1: the requested
+        box). [-]
+    box_tried : list of dict
+        The bisection: per scale tried, whether the spec was met (and why not).
     certificate : dict
     n_modes : int
     shaper : dict or None
@@ -90,6 +101,9 @@ class MotionDesign:
     worst_case: dict[str, Any] | None = None
     box: dict[str, list[float]] | None = None
     box_note: str | None = None
+    box_requested: dict[str, list[float]] | None = None
+    box_scale: float | None = None
+    box_tried: list[dict[str, Any]] = field(default_factory=list)
 
     # -- derived ------------------------------------------------------------------
     @property
@@ -159,6 +173,9 @@ class MotionDesign:
                 "worst_case": self.worst_case,
                 "box": self.box,
                 "box_note": self.box_note,
+                "box_requested": self.box_requested,
+                "box_scale": self.box_scale,
+                "box_tried": self.box_tried,
                 "assumptions": {
                     "tracking_law": "V = (r_{j+1} - r_j)/(c T) - k1 (x - r_j) - k2 I - k F(z) s, "
                     "I += T (x - r_j); measure at t_j, hold V on [t_j, t_j + T)",
@@ -202,6 +219,9 @@ class MotionDesign:
             d.get("worst_case"),
             d.get("box"),
             d.get("box_note"),
+            d.get("box_requested"),
+            d.get("box_scale"),
+            d.get("box_tried", []),
         )
 
     def resimulate(
