@@ -45,6 +45,8 @@ def step_info(
     """
     t, y = _signal(t, y, "y", min_size=2)
     final = check.optional_real("final", final, "signal unit")
+    if final == 0.0:
+        raise ValueError("final must be nonzero [signal unit]: the step metrics are relative to it")
     settling_threshold = check.real(
         "settling_threshold", settling_threshold, "-", positive=True, hi=1.0, hi_open=True
     )

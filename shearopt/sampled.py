@@ -83,7 +83,14 @@ class SampledLoop:
 
     def closed_loop(self, gains: Gains | NDArray[Any]) -> NDArray[Any]:
         """A_cl(gains) = Ad + Bd K Cy (with the delay: augmented). [-]"""
-        g = np.asarray(gains.as_array() if isinstance(gains, Gains) else gains, dtype=float)
+        if isinstance(gains, Gains):
+            g = np.asarray(gains.as_array(), dtype=float)
+        else:  # (k, k1, k2), or a stack of them (..., 3)
+            g = check.array("gains", gains, "V m^2, V/m, V/(m s)", ndim=None)
+            if g.shape[-1:] != (3,):
+                raise ValueError(
+                    f"gains must be (k, k1, k2) [V m^2, V/m, V/(m s)], got shape {g.shape}"
+                )
         return self.affine()[0] + np.tensordot(g, self.affine()[1], axes=1)
 
     def affine(self) -> tuple[NDArray[Any], NDArray[Any]]:

@@ -525,8 +525,13 @@ def _sampled(
     if shear_filter is None:
         fb, fa = (1.0, 0.0, 0.0), (1.0, 0.0, 0.0)
     else:
-        fb, fa = (shear_filter.b, shear_filter.a) if hasattr(shear_filter, "b") else shear_filter
-        fb, fa = tuple(float(v) for v in fb), tuple(float(v) for v in fa)  # type: ignore[assignment]
+        pair = (shear_filter.b, shear_filter.a) if hasattr(shear_filter, "b") else shear_filter
+        if isinstance(pair, (str, bytes)) or not isinstance(pair, (tuple, list)) or len(pair) != 2:
+            raise check.InputTypeError(
+                f"shear_filter must be a ShearFilter or (b, a), got {shear_filter!r}"
+            )
+        fb = tuple(check.array("shear_filter b", pair[0], "-").tolist())
+        fa = tuple(check.array("shear_filter a", pair[1], "-").tolist())
         if len(fb) != 3 or len(fa) != 3 or fa[0] != 1.0:
             raise ValueError("shear_filter must be (b, a) with three coefficients each, a[0] = 1")
     s1 = s2 = f1 = f2 = 0.0

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _validate as check
 from .params import PAPER_LAMBDA1, ArmParams, Gains
 
 __all__ = ["Claim", "claims", "fem_validation", "table_rows", "CLAIMS"]
@@ -481,7 +482,8 @@ CLAIMS: list[Callable[[bool], Claim]] = [
 
 
 def claims(quick: bool = False) -> list[Claim]:
-    """All ten verdicts."""
+    """All ten verdicts (``quick``: the smaller settings of the test suite). [-]"""
+    quick = check.boolean("quick", quick)
     return [fn(quick) for fn in CLAIMS]
 
 

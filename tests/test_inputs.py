@@ -614,3 +614,34 @@ def test_step_info_rise_time_of_a_first_order_lag():
     assert info["RiseTime"] == pytest.approx(tau * math.log(9.0), abs=dt)
     # settling into the 2 % band at tau ln 50
     assert info["SettlingTime"] == pytest.approx(tau * math.log(50.0), abs=dt)
+
+
+def test_review_leftovers_name_the_parameter():
+    """The wrong inputs the review of issue 21 still found: each gives one error naming
+    the parameter (they were a raw unpacking error, pathlib's TypeError, a numpy error,
+    accepted, or silently all-NaN)."""
+    from shearopt.maps import stability_map
+    from shearopt.maps.config import MapConfig
+    from shearopt.metrics import step_info
+    from shearopt.sampled import sampled_loop
+    from shearopt.simulation import simulate
+    from shearopt.validate import claims
+
+    p = ArmParams.paper().replace(damping_ratio=0.01)
+    cases = [
+        (
+            lambda: simulate(
+                p, Gains(0.85, 79.2, 0.5), t_final=0.1, sample_time=0.008, shear_filter="x"
+            ),
+            "shear_filter",
+        ),
+        (lambda: stability_map(p, k=[0.5], k1=[79.2], k2=[0.5], store=5, progress=False), "store"),
+        (lambda: sampled_loop(p, 0.008, 4).closed_loop("abc"), "gains"),
+        (lambda: sampled_loop(p, 0.008, 4).closed_loop([1.0, 2.0]), "gains"),
+        (lambda: claims(quick="x"), "quick"),
+        (lambda: MapConfig(p, "16", True, None, False), "n_modes"),
+        (lambda: step_info(np.linspace(0, 1, 11), np.linspace(0, 1, 11), final=0.0), "final"),
+    ]
+    for call, word in cases:
+        with pytest.raises(ValueError, match=word):
+            call()

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _validate as check
 from ..model import ModalModel, modal_damping
 from ..params import ArmParams
 from ..sampled import sampled_loop
@@ -65,6 +66,12 @@ class MapConfig:
     kernel: str = "dense"
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "n_modes", check.integer("n_modes", self.n_modes, lo=1, hi=2000))
+        object.__setattr__(self, "residual", check.boolean("residual", self.residual))
+        object.__setattr__(self, "delay", check.boolean("delay", self.delay))
+        if self.sample_time is not None:
+            T = check.real("sample_time", self.sample_time, "s", positive=True)
+            object.__setattr__(self, "sample_time", T)
         if self.kernel not in KERNELS:
             raise ValueError(
                 f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {self.kernel!r}"

@@ -195,6 +195,8 @@ def stability_map(
             fixed["damping_ratio"] = float(z_axis[0])
         else:
             dims.append(("damping_ratio", z_axis))
+    if store is not None and not isinstance(store, (str, os.PathLike)):
+        raise check.InputTypeError(f"store must be a path ('.zarr' or '.nc'), got {store!r}")
     store_dir, nc_path = (None, None) if store is None else store_paths(store)
     if nc_path is not None and nc_path.exists() and not store_dir.exists():  # type: ignore[union-attr]
         raise ValueError(f"store {nc_path} exists and is not this sweep's; use a new path")
