@@ -236,3 +236,23 @@ def test_map_default_axes_are_the_ones_help_shows():
         else:
             expect = np.array([float(shown)])
         np.testing.assert_array_equal(np.atleast_1d(used), expect)
+
+
+def test_spectrum_of_the_digital_loop(capsys):
+    """'spectrum --sample-time' (issue 26: it was refused): the listed values are
+    ln(z) / T of the eigenvalues z of the 16-mode sampled loop, computed here directly
+    from its matrices, and the verdict is the sampled map point's."""
+    from shearopt import ArmParams
+    from shearopt.maps import map_point
+    from shearopt.sampled import sampled_loop
+
+    argv = ["spectrum", "--sample-time", "0.004", "--damping-ratio", "0.01", "--json"]
+    assert main(argv) == 0
+    out = _strict_json(capsys.readouterr().out)
+    p, g = ArmParams.paper().replace(damping_ratio=0.01), Gains.paper_set_point()
+    z = np.linalg.eigvals(sampled_loop(p, 0.004, 16).closed_loop(g))
+    lam = np.log(z[np.abs(z) > 1e-10].astype(complex)) / 0.004
+    got = np.array(out["values_re"]) + 1j * np.array(out["values_im"])
+    for v in got[np.array(out["resolved"])]:
+        assert np.min(np.abs(lam - v)) <= 1e-8 * max(abs(v), 1.0)
+    assert out["exponentially_stable"] == map_point(p, g, sample_time=0.004)["stable"]

@@ -9,7 +9,7 @@ import numpy as np
 
 from . import options as o
 
-HELP = "closed-loop eigenvalues (exact, modal or FEM) with the stability verdict"
+HELP = "closed-loop eigenvalues (exact, modal, FEM, or the digital loop) with the stability verdict"
 
 
 def add(sub: Any) -> None:
@@ -28,6 +28,18 @@ def add(sub: Any) -> None:
         default="auto",
         help="exact characteristic function (auto: unless modal damping), modal model or FEM",
     )
+    p.add_argument(
+        "--sample-time",
+        type=o.number("--sample-time", "s", lo=0.0, lo_open=True, hi=1.0),
+        default=None,
+        help="the digital loop's spectrum instead (ZOH: measure at t_j, hold V over one "
+        "period; values as ln(z)/T), at this sampling period [s]",
+    )
+    p.add_argument(
+        "--computation-delay",
+        action="store_true",
+        help="with --sample-time: the voltage computed from sample j is applied at t_(j+1)",
+    )
     o.add_modes(p)
     p.add_argument(
         "--elements",
@@ -41,14 +53,22 @@ def add(sub: Any) -> None:
 
 def run(ns: argparse.Namespace) -> int:
     # the numerics on first use: the command line starts without them
-    from ..spectrum.discrete import fem_spectrum, modal_spectrum
+    from ..spectrum.discrete import fem_spectrum, modal_spectrum, sampled_spectrum
     from ..spectrum.exact import exact_spectrum
 
     params, gains = o.params_of(ns), o.gains_of(ns)
     method = ns.method
-    if method == "auto":
+    if ns.computation_delay and ns.sample_time is None:
+        raise ValueError("--computation-delay needs --sample-time [s]")
+    if ns.sample_time is not None:
+        if method not in ("auto", "modal"):
+            raise ValueError(f"--sample-time gives the modal digital loop: not --method {method}")
+        method = "sampled"
+    elif method == "auto":
         method = "modal" if params.damping_ratio > 0 else "exact"
-    if method == "exact":
+    if method == "sampled":
+        sp = sampled_spectrum(params, gains, ns.sample_time, ns.n_modes, delay=ns.computation_delay)
+    elif method == "exact":
         sp = exact_spectrum(params, gains, omega_max=ns.omega_max)
     elif method == "modal":
         from ..model import ModalModel

@@ -29,8 +29,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model import ModalModel
+from ..model import ModalModel, modal_damping
 from ..params import ArmParams, Gains
+from ..sampled import sampled_loop
 from .asymptotics import Tail, tail_law
 from .characteristic import Loop
 from .exact import _tail
@@ -45,6 +46,7 @@ __all__ = [
     "modal_spectrum",
     "fem_spectrum",
     "linear_spectrum",
+    "sampled_spectrum",
     "modal_delay_spectrum",
     "cheb_generator",
 ]
@@ -352,3 +354,82 @@ def linear_spectrum(lin: Any, drift_tol: float | None = None) -> Spectrum:
     ev = lin.eigenvalues()
     unc = np.full(ev.shape, 1e-15 * float(np.abs(lin.A).max(initial=0.0)))
     return Spectrum(ev, np.isfinite(ev), "linear", unc, info={"n_states": lin.n_states})
+
+
+def _continuous_values(z: Array, T: float) -> Array:
+    """ln(z) / T, a real negative z on the branch cut taken with Im = +0 (the Nyquist
+    oscillation, as the maps take it). [s^-1]"""
+    z = np.asarray(z, dtype=complex)
+    cut = (z.real < 0) & (np.abs(z.imag) <= 1e-12 * np.abs(z))
+    z = np.where(cut, z.real + 0j, z)
+    return np.log(z) / T  # type: ignore[no-any-return]
+
+
+def sampled_spectrum(
+    params: ArmParams,
+    gains: Any,
+    sample_time: float,
+    n_modes: int = 16,
+    delay: bool = False,
+    drift_tol: float = 1e-6,
+) -> Spectrum:
+    """The spectrum of the digital loop (measure at t_j, hold V over [t_j, t_j + T):
+    :func:`shearopt.sampled.sampled_loop`) as a Spectrum (method 'sampled'), its values
+    as continuous-time rates ln(z) / T [1/s] (a real negative z at +i pi / T).
+
+    A value is resolved when the 2N-mode loop reproduces its z to ``drift_tol``
+    relative. The modes beyond N are open-loop modes of the held arm to leading order,
+    decaying like exp(-b_n T / 2) per period (b_n the modal damping coefficient): the
+    tail's sup is -min b_n / 2 over the modes N..2N, 0 for an undamped arm (whose
+    sampled loop is not exponentially stable in the PDE limit, and does not converge in
+    N: see the README's limitations). The structural zeros of the loop (z = 0: the held
+    velocity, the delay buffer, Kelvin-Voigt-damped modes, below 1e-10) are left out
+    and counted in ``info``. Same decision rule as a sampled map point
+    (:func:`shearopt.maps.map_point`)."""
+    gains = Gains.of(gains)
+    T = float(sample_time)
+    p = params.replace(voltage_limit=None)
+    fine_n = 2 * n_modes
+    zs = [
+        np.linalg.eigvals(sampled_loop(p, T, n, delay=delay).closed_loop(gains))
+        for n in (n_modes, fine_n)
+    ]
+    zero = [np.abs(z) < 1e-10 for z in zs]
+    v, w = (_continuous_values(z[~nz], T) for z, nz in zip(zs, zero))
+    # drift in z (where the discretization acts), reported in rate units
+    dz = drift(zs[0][~zero[0]], zs[1][~zero[1]], 0.0)
+    resolved = dz <= drift_tol * np.maximum(np.abs(zs[0][~zero[0]]), 1e-9)
+    unc = dz / (np.maximum(np.abs(zs[0][~zero[0]]), 1e-300) * T)
+    mdl = ModalModel(p, fine_n)
+    b = modal_damping(p, mdl.coef.omega[n_modes:fine_n])
+    rate = float(-b.min() / 2) if b.size else 0.0
+    tail = Tail(
+        "constant" if rate < 0 else "zero",
+        rate,
+        rate,
+        n_modes + 1,
+        "-min b_n / 2 (open-loop decay of the held modes beyond N)",
+        f"the modes beyond N = {n_modes} decay like their open-loop damping: Re >= {rate:.4g} 1/s"
+        if rate < 0
+        else "the modes beyond N are undamped: Re -> 0, not exponentially stable",
+    )
+    v, resolved, unc = _sort(v, resolved, unc)
+    return Spectrum(
+        v,
+        resolved,
+        "sampled",
+        unc,
+        tail,
+        None,
+        None,
+        DEFAULT_TOLERANCE,
+        {
+            "sample_time": T,
+            "n_modes": n_modes,
+            "second_n_modes": fine_n,
+            "delay": delay,
+            "structural_zeros": int(zero[0].sum()),
+            "drift_tol": drift_tol,
+        },
+        None,
+    )
