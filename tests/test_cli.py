@@ -256,3 +256,27 @@ def test_spectrum_of_the_digital_loop(capsys):
     for v in got[np.array(out["resolved"])]:
         assert np.min(np.abs(lam - v)) <= 1e-8 * max(abs(v), 1.0)
     assert out["exponentially_stable"] == map_point(p, g, sample_time=0.004)["stable"]
+
+
+def test_design_takes_gains_and_search_bounds(tmp_path, capsys):
+    """'design --k --k1 --k2' and '--k1-bounds' (issue 26: the API took them, the CLI
+    did not): the fixed gains are the design's, the bounds hold the optimum, a partial
+    gain set or a gains design with fixed gains is refused with one line."""
+    common = ["--quick", "--json", "--no-progress"]
+    assert main(["design", *common, "--k1-bounds", "50:60", "--out", str(tmp_path / "a")]) == 0
+    k1 = _strict_json(capsys.readouterr().out)["gains"][1]
+    assert 50.0 <= k1 <= 60.0
+    argv = ["design", *common, "--method", "zv", "--k", "0.5", "--k1", "70", "--k2", "1"]
+    assert main([*argv, "--out", str(tmp_path / "b")]) == 0
+    assert _strict_json(capsys.readouterr().out)["gains"] == [0.5, 70.0, 1.0]
+    for bad in (["--k", "0.5"], ["--k", "0.5", "--k1", "70", "--k2", "1"], ["--k1-bounds", "5:1"]):
+        with pytest.raises(SystemExit) if "--k1-bounds" in bad else _nullcontext():
+            assert main(["design", *bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--k" in err[0]
+
+
+def _nullcontext():
+    import contextlib
+
+    return contextlib.nullcontext()

@@ -3,17 +3,39 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from .._atomic import atomic_write_text
+from ..params import Gains
 from . import options as o
 
 HELP = "motion design for the 8 ms loop: gains, shear filter, shaped reference or input shaper"
 METHODS = ("gains", "filter", "shaped", "zv", "zvd", "zvdd", "ei")
 
 
+def _bounds(option: str, unit: str) -> Any:
+    """An argparse type: 'lo:hi', two finite numbers with lo < hi."""
+
+    def parse(text: str) -> tuple[float, float]:
+        parts = text.split(":")
+        try:
+            lo, hi = (float(v) for v in parts)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{option} must be lo:hi with two numbers [{unit}], got {text!r}"
+            ) from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise argparse.ArgumentTypeError(
+                f"{option} must be lo:hi, finite, lo < hi [{unit}], got {text!r}"
+            )
+        return (lo, hi)
+
+    return parse
+
+
 def add(sub: Any) -> None:
-    from ..design.spec import DEFAULT_PARAMS
+    from ..design.spec import DEFAULT_PARAMS, DesignSpec
 
     for name in ("design", "optimize"):
         p = sub.add_parser(
@@ -41,6 +63,31 @@ def add(sub: Any) -> None:
             default=0.9999,
             help="largest spectral radius per sample [-]",
         )
+        g = p.add_argument_group(
+            "gains",
+            "fixed gains for --method shaped and the shapers (default: the 'gains' design); "
+            "the search box of --method gains and filter",
+        )
+        for name, unit, text in (
+            ("k", "V m^2", "shear gain"),
+            ("k1", "V/m", "P gain"),
+            ("k2", "V/(m s)", "I gain"),
+        ):
+            g.add_argument(
+                f"--{name}",
+                type=o.number(f"--{name}", unit),
+                default=None,
+                help=f"fixed {text} [{unit}] (all three or none)",
+            )
+        spec = DesignSpec()
+        for name, unit in (("k", "V m^2"), ("k1", "V/m"), ("k2", "V/(m s)")):
+            lo, hi = getattr(spec, f"{name}_bounds")
+            g.add_argument(
+                f"--{name}-bounds",
+                type=_bounds(f"--{name}-bounds", unit),
+                default=f"{lo:g}:{hi:g}",
+                help=f"search box of {name} as lo:hi [{unit}]",
+            )
         o.add_modes(p, default=12, hi=64)
         p.add_argument("--quick", action="store_true", help="small search (a smoke test)")
         o.add_output(p, out="shearopt-design", progress=True)
@@ -77,13 +124,31 @@ def run(ns: argparse.Namespace) -> int:
 
     base = o.params_of(ns, base=DEFAULT_PARAMS)
     box = parse_scenarios(ns.scenarios)
+    given = [v for v in (ns.k, ns.k1, ns.k2) if v is not None]
+    if given and len(given) != 3:
+        raise ValueError("--k, --k1, --k2: give all three fixed gains or none")
+    gains = Gains(ns.k, ns.k1, ns.k2) if given else None
+    if gains is not None and ns.method in ("gains", "filter"):
+        raise ValueError(
+            f"--method {ns.method} designs the gains: fixed --k/--k1/--k2 are for shaped and "
+            "the shapers (use --k-bounds, --k1-bounds, --k2-bounds for its search box)"
+        )
     out = o.out_dir(ns.out)
     from ..design.motion import design_motion
+    from ..design.spec import DesignSpec
 
+    spec = DesignSpec(
+        voltage_limit=base.voltage_limit or 10.0,
+        k_bounds=ns.k_bounds,
+        k1_bounds=ns.k1_bounds,
+        k2_bounds=ns.k2_bounds,
+    )
     des = design_motion(
         base,
         method=ns.method,
         scenarios=box,
+        spec=spec,
+        gains=gains,
         sample_time=ns.sample_time,
         target=ns.target,
         rho_max=ns.rho_max,
