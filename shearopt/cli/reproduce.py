@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from typing import Any
 
 from . import options as o
@@ -16,8 +17,8 @@ def add(sub: Any) -> None:
     p.add_argument(
         "--workers",
         type=o.integer("--workers", 1, 64),
-        default=None,
-        help="worker processes for the sections (default: up to 2; 1: serial)",
+        default=min(2, os.cpu_count() or 1),
+        help="worker processes for the sections, at most 2 by default (1: serial)",
     )
     o.add_output(p, json_=False, out="shearopt-report", progress=True)
     p.set_defaults(func=run)
