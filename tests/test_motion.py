@@ -202,7 +202,11 @@ def test_tradeoff_front(designs):
     worst = tr.worst_settling_s.values
     assert np.all(worst >= nom - 1e-12)
     i = list(tr.design.values).index("shaped")
-    assert bool(tr.pareto.values[i])  # the fastest nominal design is never dominated
+    # the fastest nominal design is never dominated, but a design that does not settle
+    # somewhere in the box (worst inf) is no trade-off point (issue 26: --quick marked one
+    # of all-inf designs Pareto-optimal)
+    assert bool(tr.pareto.values[i]) == bool(np.isfinite(worst[i]))
+    assert not np.any(tr.pareto.values & ~np.isfinite(worst))
 
 
 @pytest.mark.slow

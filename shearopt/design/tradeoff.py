@@ -204,7 +204,7 @@ def tradeoff(
     The worst case is taken over the box's center, corners and ``n_samples`` uniform
     points (random stream (seed, 7), apart from the design's own check and validation
     samples). Returns an xarray Dataset over 'design' (the designs' names) with nominal_settling_s,
-    worst_settling_s [s], worst_scenario (str) and pareto (bool: on the front of the
+    worst_settling_s [s], worst_scenario (str) and pareto (bool: finite and on the front of the
     two settling times)."""
     import itertools
 
@@ -230,7 +230,9 @@ def tradeoff(
         worst[i] = vals[j]
         where.append(", ".join(f"{k}={v:.4g}" for k, v in sample[j].items()))
     pts = np.column_stack([nom, worst])
-    front = pareto_mask(np.where(np.isfinite(pts), pts, 1e300))
+    # a design that does not settle somewhere (worst inf) is no trade-off point: off the
+    # front, even when every design is such (the front is then empty)
+    front = pareto_mask(np.where(np.isfinite(pts), pts, 1e300)) & np.all(np.isfinite(pts), axis=1)
     return xr.Dataset(
         {
             "nominal_settling_s": ("design", nom),
