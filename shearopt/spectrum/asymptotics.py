@@ -7,11 +7,11 @@ Three questions, answered from the leading exponential terms of F (see
    S_R = {|Im s| <= Omega, |Re s| >= R} with R >= 2 Omega, beta lies in the
    sector pi/4 +- (2 theta + a_d)/4 (theta = asin(Omega/|s|), a_d = asin(d/|s|)),
    so every exponential of the arm grows or decays at a rate
-   kappa |beta| >= sin(pi/8 - a_d/4) |beta| per metre. Then
+   kappa |beta| >= sin(pi/8 - a_d/4) |beta| per metre. Then::
 
        F = F_inf (1 + eps_F),   F_inf = det(T) det(T_tip) (1 + i) beta D_inf(s),
 
-   with the semi-infinite-arm loop function
+   with the semi-infinite-arm loop function::
 
        D_inf(s) = P(s) + G(s) Z_inf(s),
        Z_inf = -(1 + i) beta^3 (point shear), i beta^2 (strain),
