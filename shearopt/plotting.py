@@ -110,10 +110,19 @@ def plot_map_slice(
     title: str | None = None,
     ax: Any = None,
     mark: Any = None,
+    mark_label: str = "operating gains",
 ) -> Any:
     """A 2-D slice of a stability map: a variable as colour on the exponentially stable
     points, the rest grey; the paper's bounds (17)-(18) as exact curves; the exact PDE
-    boundary (D-decomposition) if given; the paper's gains (``mark``) as a star."""
+    boundary (D-decomposition) if given; the arm's operating gains (``mark``, a Gains,
+    labelled ``mark_label``) as a star.
+
+    The colour scale runs over the 2nd to 98th percentile of the stable points' finite
+    values, so a few extreme points do not flatten the rest (they are drawn at the
+    scale's ends). What was drawn is recorded on the figure as ``fig.shearopt_drawn``:
+    a list of (label, colour) of every curve and mark, and ``fig.shearopt_masked``: the
+    number of stable points whose value is not finite (not drawn), for captions that
+    say what is on the figure (:func:`map_caption`)."""
     import json
 
     from .params import ArmParams
@@ -130,12 +139,18 @@ def plot_map_slice(
     stable = sl["stable"].transpose(y, x).values
     shown = np.where(stable, z, np.nan)
     finite = shown[np.isfinite(shown)]
+    masked = int(np.sum(stable & ~np.isfinite(z)))
     if var == "decay_rate" and finite.size:
         vmax = float(np.percentile(finite, 98))
         pc = ax.pcolormesh(xv, yv, shown, shading="nearest", cmap="viridis", vmin=0.0, vmax=vmax)
     elif var == "rate" and finite.size:
         vmin = float(np.percentile(finite, 2))
         pc = ax.pcolormesh(xv, yv, shown, shading="nearest", cmap="viridis_r", vmin=vmin, vmax=0.0)
+    elif finite.size:
+        lo, hi = (float(v) for v in np.percentile(finite, [2, 98]))
+        if not lo < hi:
+            lo, hi = float(finite.min()), float(finite.max()) + 1e-300
+        pc = ax.pcolormesh(xv, yv, shown, shading="nearest", cmap="viridis", vmin=lo, vmax=hi)
     else:
         pc = ax.pcolormesh(xv, yv, shown, shading="nearest", cmap="viridis")
     ax.pcolormesh(
@@ -157,8 +172,13 @@ def plot_map_slice(
         seen = set()
         for name, cx, cy, style in _bound_curves(params, x, y, fixed, xr_, yr_):
             ax.plot(cx, cy, **style, zorder=4)
+            cx_, cy_ = np.broadcast_arrays(np.asarray(cx, float), np.asarray(cy, float))
+            inside = (cx_ >= xr_[0]) & (cx_ <= xr_[1]) & (cy_ >= yr_[0]) & (cy_ <= yr_[1])
+            # in the legend (and so the caption) only where the window shows it: a curve
+            # that runs along an edge or outside is not 'drawn' for the reader
+            visible = bool(np.any(inside & (cy_ > yr_[0] + 0.01 * (yr_[1] - yr_[0]))))
             key = name.split(" ")[0] + str(style["color"])
-            if key not in seen:
+            if visible and key not in seen:
                 seen.add(key)
                 handles.append(Line2D([], [], **style, label=name.replace("(18) lower", "(18)")))
     if boundary is not None:
@@ -191,7 +211,7 @@ def plot_map_slice(
                     ms=11,
                     mfc="white",
                     mec="black",
-                    label="paper's gains",
+                    label=f"{mark_label} ({mx:g}, {my:g})",
                 )
             )
     ax.set_xlim(*xr_)
@@ -205,7 +225,30 @@ def plot_map_slice(
     )
     if handles:
         ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
+    fig.shearopt_drawn = [
+        (h.get_label(), "white star" if h.get_marker() == "*" else _colour_name(h.get_color()))
+        for h in handles
+    ]
+    fig.shearopt_masked = masked
     return fig
+
+
+def _colour_name(c: Any) -> str:
+    """'tab:red' -> 'red'; other colours as matplotlib names them."""
+    return str(c).removeprefix("tab:")
+
+
+def map_caption(fig: Any, what: str) -> str:
+    """A caption for a :func:`plot_map_slice` figure from what it drew: ``what`` (the
+    map in words), then each curve and mark with its colour, and the stable points
+    left out of the colour scale for a non-finite value."""
+    drawn = getattr(fig, "shearopt_drawn", [])
+    parts = [f"{label} ({colour})" for label, colour in drawn]
+    text = what + (": " + "; ".join(parts) if parts else "")
+    masked = getattr(fig, "shearopt_masked", 0)
+    if masked:
+        text += f"; {masked} stable point(s) without a finite value are not coloured"
+    return text + "."
 
 
 def plot_responses(series: list[dict[str, Any]], ylabel: str, title: str, ax: Any = None) -> Any:

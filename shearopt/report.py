@@ -184,7 +184,7 @@ def section_bounds(out: Path, quick: bool) -> Section:
 def section_maps(out: Path, quick: bool) -> Section:
     from .boundary import stability_boundary
     from .maps import stability_map
-    from .plotting import plot_map_slice, save
+    from .plotting import map_caption, plot_map_slice, save
 
     p = ArmParams.paper()
     n = 21 if quick else 61
@@ -199,15 +199,37 @@ def section_maps(out: Path, quick: bool) -> Section:
         progress=False,
         executor="serial",
     )
-    save(plot_map_slice(ds, "k", "k1", var="zeta_min", boundary=bd), out / "map_continuous.png")
-    s.images.append(
-        (
-            "map_continuous.png",
-            "Continuous loop near the exact boundary k1 = c l k2 k / alpha "
-            "(black), with (17)-(18) for both lambda1 (red, orange); colour: damping ratio of the "
-            "least damped mode.",
-        )
+    g = Gains.paper_set_point()
+    fig = plot_map_slice(
+        ds, "k", "k1", var="zeta_min", boundary=bd, mark=g, mark_label="paper's gains"
     )
+    cap = map_caption(
+        fig,
+        "Continuous loop near the exact boundary k1 = c l k2 k / alpha (the paper's gains lie "
+        "above this window, k1 = 79.2 V/m: see the next map); colour: damping ratio of the least "
+        "damped mode",
+    )
+    save(fig, out / "map_continuous.png")
+    s.images.append(("map_continuous.png", cap))
+    ds_op = stability_map(
+        p,
+        k=np.linspace(0.0, 2 * g.k, n),
+        k1=np.linspace(0.0, 2 * g.k1, n),
+        k2=g.k2,
+        n_modes=16,
+        progress=False,
+        executor="serial",
+    )
+    fig = plot_map_slice(
+        ds_op, "k", "k1", var="zeta_min", boundary=bd, mark=g, mark_label="paper's gains"
+    )
+    cap = map_caption(
+        fig,
+        "Continuous loop around the paper's gains (k and k1 from 0 to twice their values); "
+        "colour: damping ratio of the least damped mode",
+    )
+    save(fig, out / "map_operating.png")
+    s.images.append(("map_operating.png", cap))
     ds2 = stability_map(
         p.replace(damping_ratio=0.01),
         k=np.linspace(0, 3, n),
@@ -218,14 +240,15 @@ def section_maps(out: Path, quick: bool) -> Section:
         progress=False,
         executor="serial",
     )
-    save(plot_map_slice(ds2, "k", "k1", var="zeta_min"), out / "map_sampled.png")
-    s.images.append(
-        (
-            "map_sampled.png",
-            "The 8 ms digital loop with 1 % modal damping: stable only below a "
-            "critical shear gain of about 1.0-1.3 V m^2 (grey: unstable).",
-        )
+    fig = plot_map_slice(ds2, "k", "k1", var="zeta_min", mark=g, mark_label="paper's gains")
+    cap = map_caption(
+        fig,
+        "The 8 ms digital loop with 1 % modal damping (grey: not exponentially stable): stable "
+        f"only below a critical shear gain; stable at {100 * float(ds2.stable.mean()):.0f} % of "
+        "the points; colour: damping ratio of the least damped mode",
     )
+    save(fig, out / "map_sampled.png")
+    s.images.append(("map_sampled.png", cap))
     for data, name in ((ds, "map_continuous.nc"), (ds2, "map_sampled.nc")):
         with atomic_path(out / name) as tmp:
             data.to_netcdf(tmp)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from .._atomic import atomic_path
-from ..params import Gains
+from ..params import ArmParams, Gains
 from . import options as o
 
 HELP = "stability map over the gains (decay rate, verdict, damping, delay margin)"
@@ -130,7 +130,7 @@ def _exact(params: Any, k: Any, k1: Any, k2: Any, ns: argparse.Namespace, out: A
             x,
             y,
             var="region_id",
-            mark=Gains.paper_set_point(),
+            **_mark(params),
             title="exponentially stable regions of the PDE (exact; colour: region)",
         ),
         png,
@@ -171,5 +171,14 @@ def _figure(ds: Any, params: Any, ns: argparse.Namespace, out: Any) -> Any:
                 params, {fixed: float(ds[fixed].values[0])}, (x, y), omega_max=5e3, n_omega=4000
             )
     png = out / "map.png"
-    save(plot_map_slice(ds, x, y, var=ns.var, boundary=bd, mark=Gains.paper_set_point()), png)
+    save(plot_map_slice(ds, x, y, var=ns.var, boundary=bd, **_mark(params)), png)
     return png
+
+
+def _mark(params: Any) -> dict[str, Any]:
+    """The paper's gains as the map's star, but only on the paper's arm (on a user's
+    arm they mean nothing; the map command has no operating point of its own)."""
+    paper = ArmParams.paper().replace(sample_time=params.sample_time)
+    return (
+        {"mark": Gains.paper_set_point(), "mark_label": "paper's gains"} if params == paper else {}
+    )
