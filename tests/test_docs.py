@@ -16,11 +16,22 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 CHROMIUM = "/usr/bin/chromium"
 
+# one build for the module's tests, on one pytest-xdist worker: the build writes its
+# generated pages (autosummary, gallery, CLI) into docs/
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("docs")]
+
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory) -> Path:
     """The HTML, built by the README's command into a fresh directory (a fresh
-    environment: no pickled state from an earlier build)."""
+    environment: no pickled state from an earlier build). ``SHEAROPT_DOCS_HTML`` names
+    the output of that same command run just before (``.ci/run`` builds the docs with
+    ``-W`` first): its pages are checked instead of building them again."""
+    given = os.environ.get("SHEAROPT_DOCS_HTML")
+    if given:
+        html = Path(given)
+        assert (html / "index.html").exists(), f"SHEAROPT_DOCS_HTML={given}: no index.html"
+        return html
     pytest.importorskip("sphinx", reason='sphinx is not installed: pip install -e ".[docs]"')
     pytest.importorskip("numpydoc", reason='numpydoc is not installed: pip install -e ".[docs]"')
     pytest.importorskip(
@@ -37,7 +48,6 @@ def built(tmp_path_factory) -> Path:
     return html
 
 
-@pytest.mark.slow
 def test_every_public_name_has_a_page(built):
     import shearopt
 
@@ -52,7 +62,6 @@ def test_every_public_name_has_a_page(built):
     assert all(f"generated/shearopt.{name}.html" in public for name in shearopt.__all__)
 
 
-@pytest.mark.slow
 def test_every_cli_command_has_a_page(built):
     import html
     import re
@@ -82,7 +91,6 @@ def test_every_cli_command_has_a_page(built):
                     assert opt in text, (name, opt)
 
 
-@pytest.mark.slow
 def test_every_gallery_example_ran_and_shows_its_figures(built):
     examples = sorted((DOCS / "examples").glob("plot_*.py"))
     assert len(examples) >= 3
@@ -115,7 +123,6 @@ def _render(page: Path) -> tuple[list, list]:
     return imgs, errors
 
 
-@pytest.mark.slow
 def test_pages_render_in_headless_chromium(built):
     if not os.path.exists(CHROMIUM):
         pytest.skip(f"no {CHROMIUM}: install Debian's chromium package to render the docs")
