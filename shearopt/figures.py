@@ -29,6 +29,15 @@ def _set_point(cache: dict[str, Any]) -> dict[str, Any]:
     return cache["set_point"]  # type: ignore[no-any-return]
 
 
+#: the unit of each drawn signal as a key suffix: (figure's unit, SI unit)
+_UNITS = {
+    "shear": ("per_m2", "per_m2"),
+    "x": ("mm", "m"),
+    "tip": ("mm", "m"),
+    "voltage": ("V", "V"),
+}
+
+
 def _two_panel_time(
     out: Path, name: str, signal: str, ylabel: str, scale: float, title: str, cache: dict[str, Any]
 ) -> dict[str, Any]:
@@ -36,6 +45,7 @@ def _two_panel_time(
 
     plt = _plt()
     runs = _set_point(cache)
+    unit_key, unit_si = _UNITS[signal]
     fig, axes = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True)
     nums: dict[str, Any] = {}
     for ax, cfg in zip(axes, (EXPERIMENT, IDEAL)):
@@ -66,16 +76,41 @@ def _two_panel_time(
                 )
             else:
                 ax.plot(resp.t, scale * getattr(resp, signal), style, lw=lw, label=label)
+        # the 2 % settling of the tip (python-control's definition, the design spec's):
+        # a dotted line at each run's settling time; on positions also the 2 % band
+        target = float(r["shear"].xd[-1])
+        if signal in ("x", "tip"):
+            ax.axhspan(
+                scale * target * 0.98,
+                scale * target * 1.02,
+                color="0.85",
+                zorder=0,
+                label="target +-2 %",
+            )
+        for key, style in (("shear", ":"), ("pi", "-.")):
+            ts = r[key].metrics(after=1.5)["tip"]["SettlingTime"]
+            if np.isfinite(ts):
+                ax.axvline(
+                    ts, ls=style, lw=0.9, color="0.3", label=f"tip settled (2 %), {key}: {ts:.2f} s"
+                )
         ax.set_ylabel(ylabel)
         ax.set_title(
             f"({'a' if cfg is EXPERIMENT else 'b'}) {cfg.name} model: {cfg.description}", fontsize=8
         )
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
         for k, resp in r.items():
             m = resp.metrics(after=1.5)
+            drawn = (
+                resp.samples["shear"]
+                if signal == "shear" and resp.samples is not None
+                else scale * getattr(resp, signal)
+            )
             nums[f"{cfg.name}/{k}"] = {
-                "peak_abs": float(np.abs(getattr(resp, signal)).max()),
+                # the peak of what the figure draws (the 8 ms samples where it draws them),
+                # in the figure's unit, and of the continuous signal in SI
+                f"peak_drawn_{unit_key}": float(np.abs(drawn).max()),
+                f"peak_continuous_{unit_si}": float(np.abs(getattr(resp, signal)).max()),
                 "residual_tip_vibration_max_m": m["residual_vibration"]["max"],
                 "cart_settling_s": m["cart"]["SettlingTime"],
                 "cart_overshoot_pct": m["cart"]["Overshoot"],
