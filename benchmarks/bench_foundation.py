@@ -48,7 +48,7 @@ def main() -> int:
             ("linearize + python-control poles()", t_ctrl_full),
         ]
     except ImportError:
-        pass
+        print("(python-control not installed: its rows skipped; pip install 'shearopt[bench]')")
     print(f"{'what':50s} {'time':>12s}")
     for name, t in rows:
         print(f"{name:50s} {1e3 * t:10.3f} ms")

@@ -55,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         import control
     except ImportError:
         control = None
+        print("(python-control not installed: its rows skipped; pip install 'shearopt[bench]')")
     backend = ns.backend if ns.backend != "auto" else ("numba" if numba_available() else "numpy")
     print(
         f"{'sampled (T = 8 ms)' if ns.sampled else 'continuous'} loop, paper arm, "

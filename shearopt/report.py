@@ -495,11 +495,17 @@ def section_delay(out: Path, quick: bool) -> Section:
             [
                 "loop (k = 0.85, k1 = 79.2, k2 = 0.5)",
                 "limsup |L(i w)|",
-                "trend",
+                "trend of the peaks [-]",
                 "small-delay verdict",
             ],
             rows,
         )
+    )
+    s.text.append(
+        "'trend of the peaks' is the slope of log |L(i omega)| at its resonance peaks against "
+        "log omega over the last decade evaluated: > 0.05 means the peaks grow (limsup = inf), "
+        "< -0.3 that they decay like a power of omega (limsup = 0), in between they level off "
+        "(limsup = the largest peak of that decade)."
     )
     s.text.append(
         "Criterion: a stable loop keeps its stability under every small enough input delay iff "
