@@ -131,3 +131,51 @@ def test_oracle_worst_case_matches_an_independent_dense_search():
     # the oracle finds at least the dense search's worst (less 2 %) with fewer evaluations
     assert wc.value >= 0.98 * dense, (wc.value, wc.point, dense, where)
     assert wc.evaluations < 9 * 17 * 6
+
+
+# -- the shaping LP across cutting planes (issue 25, item 4: speed) ---------------------
+
+
+@pytest.fixture(scope="module")
+def lp_maps():
+    from shearopt.design.shaping import ReferenceMaps
+
+    n = 50  # a 0.4 s reference
+    p = DEFAULT_PARAMS.replace(voltage_limit=None)
+    scen = [{}, {"payload_ratio": 0.5, "damping_ratio": 0.005}, {"motor_lag": 0.004}]
+    return n, [ReferenceMaps.of(p.replace(**s), GAINS, T, n, 12, 2 * n * T) for s in scen]
+
+
+def _violation(maps, r, t_s, spec, n):
+    """The largest violation of the LP's rows by r (scaled rows: relative to 1)."""
+    from shearopt.design.shaping import ShapingLP
+
+    lp = ShapingLP(maps, 0.1, spec, n)
+    bounds = np.where(lp.times < t_s, np.inf, lp.ub)
+    return float((lp.A @ np.append(r, 0.0) - bounds).max())
+
+
+def test_lp_started_at_a_subsets_settling_time_and_grown_warm_agrees_with_a_cold_lp(lp_maps):
+    """The least reachable t_s of three scenarios: a cold bisection; started at the
+    first scenario's t_s (no bisection below it); and one LP built on the first
+    scenario and grown by the other two (ShapingLP.add_maps), as a cut does. Same t_s
+    on the T/16 grid, and each reference meets every row of the three-scenario LP."""
+    from shearopt.design.shaping import ShapingLP, _lp_settling
+
+    n, maps = lp_maps
+    spec = DesignSpec()
+    vb = 0.1 / (DEFAULT_PARAMS.servo_gain * spec.voltage_limit)
+    t_cold, r_cold = _lp_settling(maps, 0.1, spec, T, n, n * T, vb)
+    lp = ShapingLP(maps[:1], 0.1, spec, n)
+    t_one, _ = _lp_settling(maps[:1], 0.1, spec, T, n, n * T, vb, lp=lp)
+    assert t_one <= t_cold + 1e-12  # a subset settles no later
+    t_start, r_start = _lp_settling(maps, 0.1, spec, T, n, n * T, vb, start=t_one)
+    lp.add_maps(maps[1:])
+    t_warm, r_warm = _lp_settling(maps, 0.1, spec, T, n, n * T, vb, start=t_one, lp=lp)
+    assert t_start == t_cold and t_warm == t_cold
+    for r in (r_cold, r_start, r_warm):
+        assert _violation(maps, r, t_cold, spec, n) <= 1e-7
+    # one output step earlier is unreachable for the three together
+    grid = maps[0].t
+    earlier = float(grid[np.searchsorted(grid, t_cold) - 1])
+    assert ShapingLP(maps, 0.1, spec, n).solve(earlier) is None

@@ -49,6 +49,7 @@ def robust_shaped(
     refinements: int = 4,
     settling_tol: float | None = None,
     oracle: dict[str, Any] | None = None,
+    reuse_lp: bool = True,
 ) -> tuple[Array, dict[str, Any], list[dict[str, float]], list[dict[str, float]]]:
     """The robust shaped reference by cutting planes against the worst-case oracle
     (:func:`~shearopt.design.worstcase.worst_case`): the LP (:func:`shape_reference`)
@@ -56,8 +57,10 @@ def robust_shaped(
     settling of that reference, its worst points (those later than the LP's promise
     t_s + ``settling_tol``, default two sampling periods) join the design set, and the
     LP is solved again, until the oracle finds nothing later or after ``refinements``
-    cuts. The last LP's maps are reused (cached by scenario). Without a box the LP runs
-    its own cutting planes over the check set. Returns the reference, a summary (with
+    cuts. One LP is kept across the cuts (``reuse_lp``): a cut adds only the new
+    scenarios' rows, and the columns generated so far and the simplex basis stay (else
+    a new LP per cut, on the cached maps). Without a box the LP runs its own cutting
+    planes over the check set. Returns the reference, a summary (with
     the oracle's last :class:`~shearopt.design.worstcase.WorstCase` as 'worst_case'),
     and the final check and validation sets."""
     from .worstcase import Candidate, worst_case
@@ -71,14 +74,45 @@ def robust_shaped(
     maps: dict[str, Any] = {}  # the LP's reference maps, reused across cuts
     t_prev: float | None = None
     n_ref = 0
+    lps: dict[int, Any] = {}  # the LP per reference length, kept across cuts
     for ref_round in range(refinements + 1 if box is not None else 1):
         sh = None
         if box is not None and ref_round > 0:
             # a cut: the last LP's horizon, its maps and its t_s as the warm start (adding
             # scenarios only raises t_s)
-            sh = _resolve(p, gains, T, n_modes, spec, target, lp_design, n_ref, filt, maps, t_prev)
+            sh = _resolve(
+                p,
+                gains,
+                T,
+                n_modes,
+                spec,
+                target,
+                lp_design,
+                n_ref,
+                filt,
+                maps,
+                t_prev,
+                lps if reuse_lp else None,
+            )
         for h in () if sh is not None else (horizon,) if horizon is not None else (0.6, 1.2):
             try:
+                if box is not None:  # the LP alone on the design set (the oracle checks)
+                    n_h = int(round(min(h, spec.t_final) / T))
+                    sh = _resolve(
+                        p,
+                        gains,
+                        T,
+                        n_modes,
+                        spec,
+                        target,
+                        lp_design,
+                        n_h,
+                        filt,
+                        maps,
+                        None,
+                        lps if reuse_lp else None,
+                    )
+                    break
                 sh = shape_reference(
                     p,
                     gains,
@@ -88,8 +122,8 @@ def robust_shaped(
                     target,
                     scenarios=lp_design,
                     horizon=min(h, spec.t_final),
-                    check=check_set if box is None else None,
-                    rounds=12 if box is None else 1,
+                    check=check_set,
+                    rounds=12,
                     per_round=6,
                     shear_filter=filt,
                 )
@@ -165,20 +199,31 @@ def _resolve(
     filt: ShearFilter | None,
     maps: dict[str, Any],
     start: float | None,
+    lps: dict[int, Any] | None = None,
 ) -> dict[str, Any]:
     """The shaping LP on ``design`` with reference length n, the maps cached in ``maps``
-    and the bisection started at ``start`` (the summary of :func:`shape_reference`)."""
-    from .shaping import ReferenceMaps, _lp_settling
+    and the bisection started at ``start`` (the summary of :func:`shape_reference`).
+    With ``lps`` the LP of length n is kept there and grows by the scenarios it has
+    not seen (:meth:`~shearopt.design.shaping.ShapingLP.add_maps`)."""
+    from .shaping import ReferenceMaps, ShapingLP, _lp_settling
 
     horizon = n * T
-    for s in design:
-        key = repr(sorted(s.items()))
+    keys = [f"{sorted(s.items())!r}|{n}" for s in design]
+    for s, key in zip(design, keys):
         if key not in maps:
             maps[key] = ReferenceMaps.of(p.replace(**s), gains, T, n, n_modes, 2 * horizon, filt)
     vb = abs(target) / (p.servo_gain * spec.voltage_limit)
-    t_s, r = _lp_settling(
-        [maps[repr(sorted(s.items()))] for s in design], target, spec, T, n, horizon, vb, start
-    )
+    lp = None
+    if lps is not None:
+        if n not in lps:
+            lps[n] = (ShapingLP([maps[k] for k in keys], target, spec, n), list(keys))
+        else:
+            lp, seen = lps[n]
+            new = [k for k in keys if k not in seen]
+            lp.add_maps([maps[k] for k in new])
+            seen.extend(new)
+        lp = lps[n][0]
+    t_s, r = _lp_settling([maps[k] for k in keys], target, spec, T, n, horizon, vb, start, lp)
     return {
         "x": r,
         "settling_index_time_s": t_s,

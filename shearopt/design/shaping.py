@@ -111,38 +111,12 @@ class ShapingLP:
     def __init__(self, maps: list[ReferenceMaps], target: float, spec: DesignSpec, n: int) -> None:
         import highspy
 
-        self.n, self.target = n, target
-        sgn = float(np.sign(target))
-        band = 0.9 * spec.band * abs(target)
-        inf = highspy.kHighsInf
-        self.inf = inf
-        over_t = abs(target) * 0.97 * spec.tip_overshoot
-        over_c = abs(target) * 0.97 * spec.cart_overshoot
-        vlim = spec.voltage_limit * 0.99  # 1 % margin: the FEM peak differs by ~0.2 %
-        blocks: list[Any] = []  # (rows A (m, n), sigma coefficient, upper bound, times or None)
-        for m in maps:
-            blocks.append((m.tip, -1.0, np.full(m.t.size, target + band), m.t))
-            blocks.append((-m.tip, -1.0, np.full(m.t.size, -(target - band)), m.t))
-            blocks.append((sgn * m.tip, 0.0, np.full(m.t.size, sgn * target + over_t), None))
-            blocks.append((sgn * m.x, 0.0, np.full(m.t.size, sgn * target + over_c), None))
-            blocks.append((m.volt, 0.0, np.full(m.volt.shape[0], vlim), None))
-            blocks.append((-m.volt, 0.0, np.full(m.volt.shape[0], vlim), None))
-        self.A = np.vstack([np.column_stack([b[0], np.full(b[0].shape[0], b[1])]) for b in blocks])
-        self.ub = np.concatenate([b[2] for b in blocks])
-        self.times = np.concatenate(
-            [b[3] if b[3] is not None else np.full(b[0].shape[0], np.inf) for b in blocks]
-        )
-        scale = np.abs(self.A).max(axis=1)
-        scale[scale == 0] = 1.0
-        self.A /= scale[:, None]
-        self.ub /= scale
-        seed = []
-        for b in blocks:
-            k = np.arange(b[0].shape[0])
-            dense = b[3] is not None or (b[1] == 0.0 and b[0].shape[0] > n)
-            seed.append(k % SEED_EVERY == 0 if dense else np.ones(k.size, bool))
+        self.n, self.target, self.spec = n, target, spec
+        self.inf = highspy.kHighsInf
+        self.A, self.ub, self.times, seed = self._rows(maps)
         self.in_model = np.zeros(self.A.shape[0], dtype=bool)
         # the primal's variable bounds, as rows of the same form (always in the model)
+        sgn = float(np.sign(target))
         hold = max(1, n // 10)
         lo = np.full(n + 1, -5 * abs(target))
         hi = np.full(n + 1, 5 * abs(target))
@@ -158,10 +132,60 @@ class ShapingLP:
         h.addRows(n + 1, -cost, -cost, 0, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
         self.h = h
         eye = np.eye(n + 1)
-        self._add_cols(np.vstack([eye, -eye]), np.concatenate([hi, -lo]), np.full(2 * n + 2, inf))
+        self._add_cols(
+            np.vstack([eye, -eye]), np.concatenate([hi, -lo]), np.full(2 * n + 2, self.inf)
+        )
         self.col_of: dict[int, int] = {}
         self.t_s = -np.inf
-        self._add(np.flatnonzero(np.concatenate(seed)))
+        self.n_maps = len(maps)
+        self._add(np.flatnonzero(seed))
+
+    def _rows(self, maps: list[ReferenceMaps]) -> tuple[Array, Array, Array, Array]:
+        """The primal rows of ``maps``' scenarios, scaled: (A, upper bounds, the band
+        rows' output times (inf for the others), the rows the model starts from)."""
+        target, spec, n = self.target, self.spec, self.n
+        sgn = float(np.sign(target))
+        band = 0.9 * spec.band * abs(target)
+        over_t = abs(target) * 0.97 * spec.tip_overshoot
+        over_c = abs(target) * 0.97 * spec.cart_overshoot
+        vlim = spec.voltage_limit * 0.99  # 1 % margin: the FEM peak differs by ~0.2 %
+        blocks: list[Any] = []  # (rows A (m, n), sigma coefficient, upper bound, times or None)
+        for m in maps:
+            blocks.append((m.tip, -1.0, np.full(m.t.size, target + band), m.t))
+            blocks.append((-m.tip, -1.0, np.full(m.t.size, -(target - band)), m.t))
+            blocks.append((sgn * m.tip, 0.0, np.full(m.t.size, sgn * target + over_t), None))
+            blocks.append((sgn * m.x, 0.0, np.full(m.t.size, sgn * target + over_c), None))
+            blocks.append((m.volt, 0.0, np.full(m.volt.shape[0], vlim), None))
+            blocks.append((-m.volt, 0.0, np.full(m.volt.shape[0], vlim), None))
+        A = np.vstack([np.column_stack([b[0], np.full(b[0].shape[0], b[1])]) for b in blocks])
+        ub = np.concatenate([b[2] for b in blocks])
+        times = np.concatenate(
+            [b[3] if b[3] is not None else np.full(b[0].shape[0], np.inf) for b in blocks]
+        )
+        scale = np.abs(A).max(axis=1)
+        scale[scale == 0] = 1.0
+        A /= scale[:, None]
+        ub /= scale
+        seed = []
+        for b in blocks:
+            k = np.arange(b[0].shape[0])
+            dense = b[3] is not None or (b[1] == 0.0 and b[0].shape[0] > n)
+            seed.append(k % SEED_EVERY == 0 if dense else np.ones(k.size, bool))
+        return A, ub, times, np.concatenate(seed)
+
+    def add_maps(self, maps: list[ReferenceMaps]) -> None:
+        """More scenarios: their rows join the LP (as dual columns, so the basis stays
+        feasible and the next solve restarts warm); the model so far is kept."""
+        if not maps:
+            return
+        A, ub, times, seed = self._rows(maps)
+        first = self.A.shape[0]
+        self.A = np.vstack([self.A, A])
+        self.ub = np.concatenate([self.ub, ub])
+        self.times = np.concatenate([self.times, times])
+        self.in_model = np.concatenate([self.in_model, np.zeros(A.shape[0], dtype=bool)])
+        self.n_maps += len(maps)
+        self._add(first + np.flatnonzero(seed))
 
     def _add_cols(self, rows: Array, cost: Array, upper: Array) -> None:
         nz = rows != 0
@@ -219,12 +243,16 @@ def _lp_settling(
     hi: float,
     lo_bound: float = 0.0,
     start: float | None = None,
+    lp: ShapingLP | None = None,
 ) -> tuple[float, Array]:
     """The least reachable t_s on the output grid (T/16, the grid of the true metrics):
     a bisection, with one warm-started LP. ``start`` (a t_s known to be unreachable
     below, e.g. the previous round's: adding scenarios only raises t_s) is tried first,
-    then steps of 1, 2, 4, ... grid points before the bisection."""
-    lp = ShapingLP(maps, target, spec, n)
+    then steps of 1, 2, 4, ... grid points before the bisection, which never goes below
+    start (measured: the bisection below start was 8 of the 9 LP solves of a cut, each
+    unreachable, ~1 s each on a 9-scenario box). ``lp``: an LP built
+    on these maps already (kept across cutting planes: :meth:`ShapingLP.add_maps`)."""
+    lp = ShapingLP(maps, target, spec, n) if lp is None else lp
     grid = maps[0].t
     grid = grid[grid <= hi]
     hi_i = grid.size - 1
@@ -233,6 +261,9 @@ def _lp_settling(
     best = None
     if start is not None:
         i = max(lo_i + 1, min(hi_i, int(np.searchsorted(grid, start - 1e-12))))
+        # every grid point below start is unreachable already (a subset of the
+        # scenarios could not reach it): no bisection below start
+        lo_i = i - 1
         step = 1
         while i < hi_i:
             sol = lp.solve(float(grid[i]))
