@@ -43,9 +43,12 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from . import _validate as check
-from .model import ModalModel
+from .maps import stability_map
+from .model import ModalModel, modal_damping
 from .params import ArmParams, Gains
+from .resources import check_memory, check_work
 from .spectrum.discrete import cheb_generator, modal_delay_spectrum, modal_spectrum
+from .spectrum.exact import exact_spectrum
 from .spectrum.loop_gain import _pd, _signal_response, high_frequency_gain, loop_gain
 
 __all__ = [
@@ -64,7 +67,6 @@ Array = NDArray[Any]
 
 def _frequency_grid(params: ArmParams, omega_max: float) -> Array:
     """Log grid fine enough for the resonances: ratio 1 + b_n/(8 omega_n), at least 1e-3."""
-    from .model import modal_damping
 
     om1 = math.sqrt(params.alpha) * (1.875 / params.length) ** 2
     lo = 1e-3 * om1
@@ -175,8 +177,6 @@ def delay_margin(
 def _verdict_at_zero(p0: ArmParams, gains: Gains) -> str:
     """The verdict of the loop without delay ('undecided' possible for a modal one)."""
     if p0.damping_ratio == 0:
-        from .spectrum.exact import exact_spectrum
-
         return str(exact_spectrum(p0, gains, omega_max=3000.0).verdict)
     return str(modal_spectrum(ModalModel(p0, 24), gains).verdict)
 
@@ -211,7 +211,6 @@ def _check_map_size(
     ``stable`` is not given; the stability map's own guards then apply too), plus the
     delay-robustness test of each value of k (high_frequency_gain: 3 ms with the exact
     Z of an undamped arm, 0.13 s with the modal sum of a modally damped one)."""
-    from .resources import check_memory, check_work
 
     grid = f"a {n_points}-point delay-margin map (axes k, k1, k2)"
     check_memory(17.0 * n_points + 650.0 * n_freq, grid, "use fewer values on the axes k, k1, k2")
@@ -260,8 +259,6 @@ def delay_margin_map(
     w = _frequency_grid(p0, omega_max)
     _check_map_size(p0, ks.size, n_points, w.size, None if stable is None else int(stable.sum()))
     if stable is None:  # (before Z: the map's own guards refuse a grid too large)
-        from .maps import stability_map
-
         stable = stability_map(
             p0, k=ks, k1=k1s, k2=k2s, progress=False, executor="serial"
         ).stable.values
@@ -314,8 +311,6 @@ def _max_re_with_delay(params: ArmParams, gains: Gains, tau: float) -> tuple[flo
     p = params.replace(input_delay=float(tau))
     omega = min(max(30.0 / tau, 3000.0), 4e5)
     if p.damping_ratio == 0:
-        from .spectrum.exact import exact_spectrum
-
         # The largest real part needs only the roots right of some line: a window that
         # stops at Re s = -50 1/s is counted by the argument principle like the full
         # one, at a tenth of the cost. If it holds no root, the full window decides.

@@ -52,6 +52,7 @@ from .model import _deprecated, modal_damping
 from .params import ArmParams, Gains
 from .references import SetPoint, reference_samples
 from .resources import check_memory, check_work
+from .sampled import HeldPlant
 
 __all__ = ["FEMModel", "FEMResponse", "fem_held_plant"]
 
@@ -642,7 +643,6 @@ def fem_held_plant(fem: FEMModel) -> Any:
     eta_t -> eta_t - Phi^T f (c V - v) (and the Kelvin-Voigt filter of the rigid load
     z -> z + (c V - v) / eta). Lets :func:`shearopt.simulation.simulate` re-run a
     digital design on the independent discretization."""
-    from .sampled import HeldPlant
 
     p = fem.params
     if not p.ideal_servo:
@@ -696,7 +696,6 @@ def _fem_held_plant_drive(fem: FEMModel) -> Any:
     depends on the held voltage); between samples u is constant, and when a new V takes
     effect u -> V (J, Jv). The arm is driven by the load x_tt + d x_t as in
     :meth:`FEMModel.closed_loop`."""
-    from .sampled import HeldPlant
 
     p = fem.params
     sens = fem.sensors()

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from .experiments import EXPERIMENT, IDEAL, astroid_runs, circle_runs, set_point_runs
+from .plotting import _plt, save
 
 __all__ = ["fig6", "fig7", "fig8", "fig9", "fig10", "FIGURES"]
 
@@ -41,7 +42,6 @@ _UNITS = {
 def _two_panel_time(
     out: Path, name: str, signal: str, ylabel: str, scale: float, title: str, cache: dict[str, Any]
 ) -> dict[str, Any]:
-    from .plotting import _plt, save
 
     plt = _plt()
     runs = _set_point(cache)
@@ -164,7 +164,6 @@ def fig8(out: Path, cache: dict[str, Any] | None = None) -> dict[str, Any]:
 def _traces(
     out: Path, name: str, runs_fn: Any, title: str, ref_label: str, panels: tuple[str, str]
 ) -> dict[str, Any]:
-    from .plotting import _plt, save
 
     plt = _plt()
     runs = {cfg.name: runs_fn(cfg) for cfg in (EXPERIMENT, IDEAL)}

@@ -23,7 +23,25 @@ import numpy as np
 
 from . import __version__
 from ._atomic import atomic_path, atomic_write_text
+from ._pool import explain_broken_pool, is_broken, process_pool, shutdown_pool
+from .boundary import stability_boundary
+from .bounds import bounds_hold, paper_bounds
+from .convergence import modal_convergence
+from .delay import delay_margin_map, high_frequency_gain
+from .design import DEFAULT_PARAMS, DesignSpec, design_metrics
+from .design.metrics import radii
+from .design.motion import design_motion
+from .experiments import EXPERIMENT, IDEAL
+from .figures import FIGURES
+from .maps import MapConfig, compute_chunk, stability_map
+from .model import ModalModel
+from .modes import first_eigenvalue
 from .params import ArmParams, Gains
+from .plotting import map_caption, plot_map_slice, save
+from .references import SetPoint
+from .sampled import critical_damping, sampled_loop, scan_shear_gain
+from .spectrum.exact import exact_spectrum
+from .validate import claims, fem_validation, table_rows
 
 __all__ = ["reproduce", "Section"]
 
@@ -56,9 +74,6 @@ def _f(x: Any, fmt: str = ".4g") -> str:
 
 
 def section_spectrum(out: Path, quick: bool) -> Section:
-    from .convergence import modal_convergence
-    from .model import ModalModel
-    from .spectrum.exact import exact_spectrum
 
     p, g = ArmParams.paper(), Gains.paper_set_point()
     sp = exact_spectrum(p, g, omega_max=1e4)
@@ -103,9 +118,6 @@ def section_spectrum(out: Path, quick: bool) -> Section:
 
 
 def section_bounds(out: Path, quick: bool) -> Section:
-    from .bounds import bounds_hold, paper_bounds
-    from .maps import MapConfig, compute_chunk
-    from .modes import first_eigenvalue
 
     p = ArmParams.paper()
     rep = paper_bounds(p, Gains.paper_set_point())
@@ -182,9 +194,6 @@ def section_bounds(out: Path, quick: bool) -> Section:
 
 
 def section_maps(out: Path, quick: bool) -> Section:
-    from .boundary import stability_boundary
-    from .maps import stability_map
-    from .plotting import map_caption, plot_map_slice, save
 
     p = ArmParams.paper()
     n = 21 if quick else 61
@@ -257,7 +266,6 @@ def section_maps(out: Path, quick: bool) -> Section:
 
 
 def section_sampled(out: Path, quick: bool) -> Section:
-    from .sampled import sampled_loop, scan_shear_gain
 
     base = ArmParams.paper()
     ns = (8, 16) if quick else (16, 32, 64)
@@ -274,7 +282,6 @@ def section_sampled(out: Path, quick: bool) -> Section:
             row.append(
                 "unstable for all k" if sc.critical_gain is None else _f(sc.critical_gain, ".4f")
             )
-        from .design.metrics import radii
 
         rho, rho_v = radii(sampled_loop(p, n_modes=ns[-1]), Gains.paper_set_point(), None)
         row += [_f(rho, ".6f"), _f(rho_v, ".6f")]
@@ -288,7 +295,6 @@ def section_sampled(out: Path, quick: bool) -> Section:
             rows,
         )
     )
-    from .sampled import critical_damping
 
     zrows = []
     for k in (0.85, 0.34):
@@ -310,8 +316,6 @@ def section_sampled(out: Path, quick: bool) -> Section:
 
 
 def section_figures(out: Path, quick: bool) -> Section:
-    from .experiments import EXPERIMENT, IDEAL
-    from .figures import FIGURES
 
     s = Section("The paper's experiments (Figures 6-10)")
     s.text.append(f"Experiment model: {EXPERIMENT.description}. Ideal model: {IDEAL.description}.")
@@ -368,9 +372,6 @@ def section_figures(out: Path, quick: bool) -> Section:
 
 
 def section_optimization(out: Path, quick: bool) -> Section:
-    from .design import DEFAULT_PARAMS, DesignSpec, design_metrics
-    from .design.motion import design_motion
-    from .references import SetPoint
 
     s = Section("Motion design for the 8 ms loop: gains, input shapers, shaped reference")
     spec = DesignSpec()
@@ -455,8 +456,6 @@ def section_delay(out: Path, quick: bool) -> Section:
     """Input delay: the small-delay verdict per drive and damping model (the
     high-frequency loop gain, Logemann-Rebarber-Weiss 1996) and the delay margin over a
     gain slice of the Kelvin-Voigt damped arm."""
-    from .delay import delay_margin_map, high_frequency_gain
-    from .plotting import plot_map_slice, save
 
     s = Section("Input delay: does stability survive a small delay? Delay margins")
     g = Gains.paper_set_point()
@@ -545,7 +544,6 @@ def section_delay(out: Path, quick: bool) -> Section:
 
 
 def section_validation(out: Path, quick: bool) -> Section:
-    from .validate import claims, fem_validation, table_rows
 
     s = Section("Validation: the Hermite FEM and a verdict on every claim")
     fv = fem_validation((8, 16, 32) if quick else (8, 16, 32, 64))
@@ -682,8 +680,6 @@ def reproduce(
         import threading
 
         from threadpoolctl import threadpool_limits
-
-        from ._pool import explain_broken_pool, is_broken, process_pool, shutdown_pool
 
         # this process computes too (its imports and caches are warm): n_work - 1
         # workers; whichever process is free takes the costliest section still pending

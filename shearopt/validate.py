@@ -15,7 +15,19 @@ from typing import Any
 import numpy as np
 
 from . import _validate as check
+from .boundary import stability_boundary
+from .bounds import bounds_hold
+from .convergence import fit_order
+from .delay import high_frequency_gain
+from .fem import FEMModel
+from .maps import MapConfig, compute_chunk
+from .modes import first_eigenvalue
 from .params import PAPER_LAMBDA1, ArmParams, Gains
+from .references import SetPoint
+from .sampled import critical_damping, sampled_loop, scan_shear_gain
+from .simulation import simulate
+from .spectrum.characteristic import eigenfunction
+from .spectrum.exact import exact_spectrum
 
 __all__ = ["Claim", "claims", "fem_validation", "table_rows", "CLAIMS"]
 
@@ -50,7 +62,6 @@ def _beam_decay(sp: Any) -> float:
 
 
 def claim1(quick: bool) -> Claim:
-    from .spectrum.exact import exact_spectrum
 
     ks = [0.01, 0.1, 1.0, 10.0, 30.0, 100.0] if not quick else [0.01, 1.0, 100.0]
     rates, limits = {}, {}
@@ -110,8 +121,6 @@ def claim1(quick: bool) -> Claim:
 
 
 def claim2(quick: bool) -> Claim:
-    from .sampled import sampled_loop
-    from .spectrum.exact import exact_spectrum
 
     ps = PAPER.replace(controller="strain")
     pos = exact_spectrum(ps, Gains(0.1, 0.0, 0.0), omega_max=3000.0)
@@ -142,7 +151,6 @@ def claim2(quick: bool) -> Claim:
 
 
 def claim3(quick: bool) -> Claim:
-    from .simulation import simulate
 
     a = simulate(PAPER, Gains(0.85, **PI), 0.1, 3.0)
     b = simulate(PAPER, Gains(0.0, **PI), 0.1, 3.0)
@@ -169,10 +177,6 @@ def claim3(quick: bool) -> Claim:
 
 
 def claim4(quick: bool) -> Claim:
-    from .boundary import stability_boundary
-    from .bounds import bounds_hold
-    from .maps import MapConfig, compute_chunk
-    from .modes import first_eigenvalue
 
     lam = first_eigenvalue(PAPER)
     rng = np.random.default_rng(4)
@@ -210,7 +214,6 @@ def claim4(quick: bool) -> Claim:
 
 
 def claim5(quick: bool) -> Claim:
-    from .modes import first_eigenvalue
 
     lam = first_eigenvalue(PAPER)
     return Claim(
@@ -231,7 +234,6 @@ def claim5(quick: bool) -> Claim:
 
 
 def claim6(quick: bool) -> Claim:
-    from .spectrum.exact import exact_spectrum
 
     mus = [0.0, 0.5, 1.0, 2.0, 5.0] if not quick else [0.0, 1.0]
     res = {}
@@ -262,7 +264,6 @@ def claim6(quick: bool) -> Claim:
 
 
 def claim7(quick: bool) -> Claim:
-    from .spectrum.exact import exact_spectrum
 
     tau = 0.01
     pt = PAPER.replace(motor="torque", motor_lag=tau)
@@ -295,7 +296,6 @@ def claim7(quick: bool) -> Claim:
 
 
 def claim8(quick: bool) -> Claim:
-    from .sampled import critical_damping, scan_shear_gain
 
     n = 16 if quick else 32
     none = scan_shear_gain(PAPER, n_modes=n, k_max=3.0, n_grid=61).critical_gain
@@ -336,8 +336,6 @@ def claim8(quick: bool) -> Claim:
 
 
 def claim9(quick: bool) -> Claim:
-    from .spectrum.characteristic import eigenfunction
-    from .spectrum.exact import exact_spectrum
 
     g = Gains(0.85, 0.0, 0.0)
     sp = exact_spectrum(PAPER, g, omega_max=600.0)
@@ -375,7 +373,6 @@ def claim9(quick: bool) -> Claim:
 def claim10(quick: bool) -> Claim:
     """Implicit in the experiments: the exponential stability of (16) carries over to an
     implementation, i.e. survives the small input delay every digital controller has."""
-    from .delay import high_frequency_gain
 
     g = Gains(0.85, **PI)
     cases = {
@@ -416,9 +413,6 @@ def claim10(quick: bool) -> Claim:
 def fem_energy_check(n_elements: int = 64, t_final: float = 2.0) -> dict[str, float]:
     """FEM free response of (4) from a smooth compatible deflection: energy lost against
     the integrated boundary rate, and the decay rate of E(t) against 2 Re(lambda_1)."""
-    from .fem import FEMModel
-    from .references import SetPoint
-    from .spectrum.exact import exact_spectrum
 
     g = Gains(0.85, 0.0, 0.0)
     fem = FEMModel(PAPER, n_elements)
@@ -439,11 +433,6 @@ def fem_energy_check(n_elements: int = 64, t_final: float = 2.0) -> dict[str, fl
 def fem_validation(n_elements: Any = (8, 16, 32, 64)) -> dict[str, Any]:
     """FEM eigenvalues against the exact spectrum as the mesh is refined (with the
     fitted order), and the FEM set-point response against the modal model's."""
-    from .convergence import fit_order
-    from .fem import FEMModel
-    from .references import SetPoint
-    from .simulation import simulate
-    from .spectrum.exact import exact_spectrum
 
     g = Gains.paper_set_point()
     ex = exact_spectrum(PAPER, g, omega_max=2000.0).oscillatory(3)

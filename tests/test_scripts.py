@@ -263,6 +263,8 @@ def test_optimize_cli_and_study(tmp_path, capsys, monkeypatch, quick_designs):
             call["params"] = DEFAULT_PARAMS
         if call["rho_max"] is None:
             call["rho_max"] = DesignSpec().rho_max
+        if call["spec"] == DesignSpec(voltage_limit=call["params"].voltage_limit or 10.0):
+            call["spec"] = None  # the CLI passes the default spec (its search bounds) explicitly
         if call == want:
             reused.append(1)
             return copy.deepcopy(quick_designs["gains"])

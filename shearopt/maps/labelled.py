@@ -36,7 +36,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _validate as check
+from ..boundary import crossing_points, stability_boundary
 from ..params import ArmParams, Gains
+from ..spectrum.verdict import exact_verdict
 
 __all__ = ["exact_stable_map"]
 
@@ -48,7 +50,6 @@ def _solve(
     params: ArmParams, fname: str, fval: float, axes: tuple[str, str], om: Array
 ) -> tuple[Array, Array, Array]:
     """Boundary points (a, b) and the 2 x 2 determinant (NaN where singular) at om."""
-    from ..boundary import crossing_points
 
     a, b, det, ok, *_ = crossing_points(params, fname, fval, axes, om)
     return a, b, np.where(ok, det, np.nan)
@@ -163,7 +164,6 @@ def _verdict(params: ArmParams, g: Gains, omega_max: float) -> bool:
     """Exponential stability of the PDE loop at g: the verdict of the exact spectrum,
     decided by one argument-principle count where the loop is stable
     (:func:`shearopt.spectrum.verdict.exact_verdict`)."""
-    from ..spectrum.verdict import exact_verdict
 
     return exact_verdict(params, g, omega_max=omega_max) == "exponentially stable"
 
@@ -238,7 +238,6 @@ def exact_stable_map(
     ax, bx = np.sort(arrays[axes[0]]), np.sort(arrays[axes[1]])
     nx, ny = ax.size, bx.size
     A, B = np.meshgrid(ax, bx, indexing="ij")
-    from ..boundary import stability_boundary
 
     bd = stability_boundary(
         params, {fname: fval}, axes, omega_max=omega_max, n_omega=max(n_omega, 20000)

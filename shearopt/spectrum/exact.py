@@ -41,9 +41,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _validate as check
+from ..model import ModalModel
 from ..params import ArmParams, Gains
-from .asymptotics import FarField, Tail, far_field_radius, tail_law
-from .characteristic import F_scaled, Loop
+from ..resources import check_work
+from .asymptotics import FarField, Tail, chain, far_field_radius, tail_law
+from .characteristic import F_scaled, Loop, _first_quadrant_root
 from .loop_gain import high_frequency_gain
 from .result import DEFAULT_TOLERANCE, Spectrum
 
@@ -120,7 +122,6 @@ def _beta_resolved(loop: Loop, path: Any, t: NDArray[Any]) -> NDArray[Any]:
     < 40); far out along the real axis (beta's argument pi/4, every entry below e^-40)
     nothing is added. The branch of the fourth root may switch between samples (a
     factor i^k); the closest branch is used."""
-    from .characteristic import _first_quadrant_root
 
     rot = np.array([1.0, 1j, -1.0, -1j])
     for _ in range(40):
@@ -317,7 +318,6 @@ def _kelvin_voigt_guesses(loop: Loop, re0: float, disc: tuple[float, float] | No
 
 
 def _modal_guesses(params: ArmParams, gains: Gains, omega_max: float) -> ComplexArray:
-    from ..model import ModalModel
 
     omega1 = math.sqrt(params.alpha) * (1.875 / params.length) ** 2
     n = int(math.ceil(math.sqrt(1.5 * omega_max / omega1) * 1.875 / math.pi + 1)) + 4
@@ -463,7 +463,6 @@ def _check_work(params: ArmParams, omega_max: float) -> None:
     times (1 + zeros / 4000) (1.4, 5.1, 25, 160 s for those): with the default budget
     the strip ends near 3e9 rad/s for this arm (every value the suite, the report and
     the CLI use is at most 4e5 rad/s, ~80 zeros)."""
-    from ..resources import check_work
 
     n = _expected_count(params, omega_max)
     check_work(
@@ -561,8 +560,6 @@ def exact_spectrum(
             int(math.ceil(math.sqrt(omega_max / math.sqrt(loop.alpha)) * loop.length / math.pi)) + 2
         )
         if n_top >= 3:
-            from .asymptotics import chain
-
             ch = chain(loop, np.arange(3, n_top + 1))
             guesses.append(np.concatenate([ch, np.conj(ch)]))
     s0 = np.concatenate(guesses)
