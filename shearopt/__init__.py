@@ -21,7 +21,7 @@ from .spectrum.exact import exact_spectrum
 from .spectrum.result import Spectrum
 from .spectrum.result import Spectrum as ExactSpectrum
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 _LAZY = {
     # heavier stages, imported on first use (``import shearopt`` stays fast)
