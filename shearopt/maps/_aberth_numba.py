@@ -17,6 +17,17 @@ Array = NDArray[Any]
 NEWTON_TOL = 1e-10
 
 
+def _loop_arrays(lp: Any) -> tuple[Any, ...]:
+    """The loop's structure as the kernels take it (continuous: modes, drag, drive;
+    sampled: the rigid block and the modal coefficients, and which rigid states drive
+    modes), in the order of the kernels' parameters after their own."""
+    coupled = np.any(lp.modal[0] != 0, axis=(0, 1)) | np.any(lp.modal[2] != 0, axis=(0, 1))
+    return (
+        lp.om, lp.b, lp.w, lp.d, lp.rate, lp.drive, lp.tau, lp.c,
+        lp.rpoles, lp.R, lp.b_r, lp.c_r, *lp.modal, coupled,
+    )  # fmt: skip
+
+
 def run_numba(
     nb: Any,
     lp: Any,  # aberth._Loop
@@ -45,20 +56,7 @@ def run_numba(
         sep,
         lp.floor if lp.kind == 0 else 0.0,
         NEWTON_TOL,
-        lp.om,
-        lp.b,
-        lp.w,
-        lp.d,
-        lp.rate,
-        lp.drive,
-        lp.tau,
-        lp.c,
-        lp.rpoles,
-        lp.R,
-        lp.b_r,
-        lp.c_r,
-        *lp.modal,
-        np.any(lp.modal[0] != 0, axis=(0, 1)) | np.any(lp.modal[2] != 0, axis=(0, 1)),
+        *_loop_arrays(lp),
         conv,
         its,
     )
@@ -114,20 +112,7 @@ def newton_roots(lp: Any, g: Array, rows: Array, x0: Array, iterations: int, rto
         last,
         int(iterations),
         float(rtol),
-        lp.om,
-        lp.b,
-        lp.w,
-        lp.d,
-        lp.rate,
-        lp.drive,
-        lp.tau,
-        lp.c,
-        lp.rpoles,
-        lp.R,
-        lp.b_r,
-        lp.c_r,
-        *lp.modal,
-        np.any(lp.modal[0] != 0, axis=(0, 1)) | np.any(lp.modal[2] != 0, axis=(0, 1)),
+        *_loop_arrays(lp),
     )
     out = np.empty_like(x)
     out[order] = xs
