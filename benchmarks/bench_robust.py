@@ -9,8 +9,8 @@ over the box, ``--refinements`` cuts. The design set is the box's center and its
 corners (5 scenarios), its center and corners (9, design_motion's) or its 3-level grid
 (27: measured 48-92 s a design at scales 0.25-0.5, so not in the default run). Columns: the stage's wall time and its LP and
 oracle parts, the LP's final design set, the oracle's evaluations, the LP's t_s and
-the oracle's worst tip settling. ``--compare`` adds the same runs with a new LP per
-cut (``reuse_lp=False``: the path before the LP was kept, with the bisection fix).
+the oracle's worst tip settling. The default is a new LP per cut; ``--compare`` adds
+the same runs with one LP kept across the cuts (``reuse_lp=True``).
 
 The machine is shared: compare the rows of one run, not runs.
 
@@ -97,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scales", default="0.25,0.5,1", help="box scales s in (0, 1]")
     ap.add_argument("--design-sets", default="5,9", help="initial LP design sets: 5, 9, 27")
     ap.add_argument("--refinements", type=int, default=1, help="oracle cuts per design")
-    ap.add_argument("--compare", action="store_true", help="also a new LP per cut")
+    ap.add_argument("--compare", action="store_true", help="also one LP kept across cuts")
     ns = ap.parse_args(argv)
     scales = [float(s) for s in ns.scales.split(",")]
     sizes = [int(s) for s in ns.design_sets.split(",")]
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(head)
     print("-" * len(head))
-    modes = [True, False] if ns.compare else [True]
+    modes = [False, True] if ns.compare else [False]
     for s, size, reuse in itertools.product(scales, sizes, modes):
         box = _scaled_box(BOX, DEFAULT_PARAMS, s)
         r = _shaping(gains, box, _design_set(box, size), refinements=ns.refinements, reuse_lp=reuse)

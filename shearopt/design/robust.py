@@ -49,7 +49,7 @@ def robust_shaped(
     refinements: int = 4,
     settling_tol: float | None = None,
     oracle: dict[str, Any] | None = None,
-    reuse_lp: bool = True,
+    reuse_lp: bool = False,
 ) -> tuple[Array, dict[str, Any], list[dict[str, float]], list[dict[str, float]]]:
     """The robust shaped reference by cutting planes against the worst-case oracle
     (:func:`~shearopt.design.worstcase.worst_case`): the LP (:func:`shape_reference`)
@@ -57,9 +57,13 @@ def robust_shaped(
     settling of that reference, its worst points (those later than the LP's promise
     t_s + ``settling_tol``, default two sampling periods) join the design set, and the
     LP is solved again, until the oracle finds nothing later or after ``refinements``
-    cuts. One LP is kept across the cuts (``reuse_lp``): a cut adds only the new
-    scenarios' rows, and the columns generated so far and the simplex basis stay (else
-    a new LP per cut, on the cached maps). Without a box the LP runs its own cutting
+    cuts. A new LP per cut on the cached maps; with ``reuse_lp`` one LP is kept across
+    the cuts instead (a cut adds only the new scenarios' rows; the generated columns and
+    the simplex basis stay). The kept LP returns the same t_s but may return another of
+    the LP's degenerate optima r, and the cuts then differ; measured
+    (benchmarks/bench_robust.py --compare): the LP 2.6x faster on the README box at
+    scale 0.25, not faster at scale 1 (77 s against 67 s a design, on other cuts), so
+    it is off by default. Without a box the LP runs its own cutting
     planes over the check set. Returns the reference, a summary (with
     the oracle's last :class:`~shearopt.design.worstcase.WorstCase` as 'worst_case'),
     and the final check and validation sets."""
@@ -97,7 +101,7 @@ def robust_shaped(
         for h in () if sh is not None else (horizon,) if horizon is not None else (0.6, 1.2):
             try:
                 if box is not None:  # the LP alone on the design set (the oracle checks)
-                    n_h = int(round(min(h, spec.t_final) / T))
+                    h_s = min(h, spec.t_final)  # as shape_reference: n samples, bisect to h_s
                     sh = _resolve(
                         p,
                         gains,
@@ -106,11 +110,12 @@ def robust_shaped(
                         spec,
                         target,
                         lp_design,
-                        n_h,
+                        int(round(h_s / T)),
                         filt,
                         maps,
                         None,
                         lps if reuse_lp else None,
+                        h_s,
                     )
                     break
                 sh = shape_reference(
@@ -200,6 +205,7 @@ def _resolve(
     maps: dict[str, Any],
     start: float | None,
     lps: dict[int, Any] | None = None,
+    horizon: float | None = None,
 ) -> dict[str, Any]:
     """The shaping LP on ``design`` with reference length n, the maps cached in ``maps``
     and the bisection started at ``start`` (the summary of :func:`shape_reference`).
@@ -207,7 +213,7 @@ def _resolve(
     not seen (:meth:`~shearopt.design.shaping.ShapingLP.add_maps`)."""
     from .shaping import ReferenceMaps, ShapingLP, _lp_settling
 
-    horizon = n * T
+    horizon = n * T if horizon is None else horizon  # the maps' and the bisection's end [s]
     keys = [f"{sorted(s.items())!r}|{n}" for s in design]
     for s, key in zip(design, keys):
         if key not in maps:
