@@ -179,3 +179,21 @@ def test_lp_started_at_a_subsets_settling_time_and_grown_warm_agrees_with_a_cold
     grid = maps[0].t
     earlier = float(grid[np.searchsorted(grid, t_cold) - 1])
     assert ShapingLP(maps, 0.1, spec, n).solve(earlier) is None
+
+
+def test_check_set_cuts_are_the_scenarios_the_final_check_rejects():
+    """robust_shaped's cuts from the check set (overshoot, voltage, settling between the
+    design scenarios, issue 25: a scale-0.25 box failed on 2.03 % tip overshoot at an
+    interior point) are exactly those design_motion's final check rejects."""
+    from shearopt.design.robust import _broken
+    from shearopt.design.scenarios import feasible, metrics_list
+
+    spec = DesignSpec()
+    scen = [{}, {"payload_ratio": 1.0}, {"damping_ratio": 0.0025, "motor_lag": 0.005}]
+    for ref in (RAMP, np.array([0.1])):  # the ramp, and a step (its peak voltage breaks)
+        cand = Candidate(DEFAULT_PARAMS, GAINS, ref, T, 0.1, spec, 12)
+        ms = metrics_list(
+            DEFAULT_PARAMS, scen, GAINS, ref, spec, T, 12, 0.1, None, 3 * spec.t_final
+        )
+        assert _broken(cand, scen, spec, 12) == [m["scenario"] for m in ms if not feasible(m, spec)]
+    assert _broken(cand, scen, spec, 12)  # the step breaks the voltage limit somewhere

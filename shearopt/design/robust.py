@@ -50,13 +50,15 @@ def robust_shaped(
     settling_tol: float | None = None,
     oracle: dict[str, Any] | None = None,
     reuse_lp: bool = False,
+    check_cuts: bool = True,
 ) -> tuple[Array, dict[str, Any], list[dict[str, float]], list[dict[str, float]]]:
     """The robust shaped reference by cutting planes against the worst-case oracle
     (:func:`~shearopt.design.worstcase.worst_case`): the LP (:func:`shape_reference`)
     on the current design set, the oracle's search of the box for the latest tip
     settling of that reference, its worst points (those later than the LP's promise
-    t_s + ``settling_tol``, default two sampling periods) join the design set, and the
-    LP is solved again, until the oracle finds nothing later or after ``refinements``
+    t_s + ``settling_tol``, default two sampling periods) join the design set, and so
+    do (``check_cuts``) the check-set scenarios that break a bound (overshoot, voltage)
+    or do not settle, and the LP is solved again, until the oracle finds nothing later or after ``refinements``
     cuts. A new LP per cut on the cached maps; with ``reuse_lp`` one LP is kept across
     the cuts instead (a cut adds only the new scenarios' rows; the generated columns and
     the simplex basis stay). The kept LP returns the same t_s but may return another of
@@ -158,6 +160,11 @@ def robust_shaped(
         )
         promise = float(sh["settling_index_time_s"])
         cuts = [pt for pt, v in wc.top if v > promise + tol]
+        # the oracle searches the settling time; the check set is simulated too (as the
+        # final check does, three times the horizon): a scenario that breaks a bound
+        # (overshoot, voltage) between the design scenarios is a cut as well
+        broken = _broken(cand, check_set, spec, n_modes) if check_cuts else []
+        cuts = unique(cuts + [s for s in broken if s not in lp_design])
         history.append(
             {
                 "lp_settling_s": promise,
@@ -168,6 +175,7 @@ def robust_shaped(
                 "oracle_seconds": time.perf_counter() - ts,
                 "lp_design_set": len(sh["design_set"]),
                 "cuts": len(cuts),
+                "check_set_broken": len(broken),
             }
         )
         if not cuts or ref_round == refinements:
@@ -190,6 +198,25 @@ def robust_shaped(
     if wc is not None:  # the oracle's worst points join the check set (reported metrics)
         check_set = unique(check_set + [pt for pt, _ in wc.top])
     return reference, info, check_set, valid_set
+
+
+def _broken(
+    cand: Any, scenarios: list[dict[str, float]], spec: DesignSpec, n_modes: int
+) -> list[dict[str, float]]:
+    """The scenarios where the candidate breaks the tip or cart overshoot or the voltage
+    bound, or does not settle (three times the horizon, as the final check)."""
+    from .worstcase import evaluate_scenarios
+
+    if not scenarios:
+        return []
+    r = evaluate_scenarios(cand, scenarios, n_modes, 3 * spec.t_final)
+    ok = (
+        r["tip_settled"]
+        & (r["tip_overshoot_pct"] <= 100 * spec.tip_overshoot + 1e-6)
+        & (r["cart_overshoot_pct"] <= 100 * spec.cart_overshoot + 1e-6)
+        & (r["peak_voltage_V"] <= spec.voltage_limit * (1 + 1e-6))
+    )
+    return [s for s, good in zip(scenarios, ok) if not good]
 
 
 def _resolve(
