@@ -21,16 +21,15 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from . import __version__, validate
 from ._atomic import atomic_path, atomic_write_text
 from ._pool import explain_broken_pool, is_broken, process_pool, shutdown_pool
 from .boundary import stability_boundary
 from .bounds import bounds_hold, paper_bounds
 from .convergence import modal_convergence
 from .delay import delay_margin_map, high_frequency_gain
-from .design import DEFAULT_PARAMS, DesignSpec, design_metrics
+from .design import DEFAULT_PARAMS, DesignSpec, design_metrics, motion
 from .design.metrics import radii
-from .design.motion import design_motion
 from .experiments import EXPERIMENT, IDEAL
 from .figures import FIGURES
 from .maps import MapConfig, compute_chunk, stability_map
@@ -41,7 +40,6 @@ from .plotting import map_caption, plot_map_slice, save
 from .references import SetPoint
 from .sampled import critical_damping, sampled_loop, scan_shear_gain
 from .spectrum.exact import exact_spectrum
-from .validate import claims, fem_validation, table_rows
 
 __all__ = ["reproduce", "Section"]
 
@@ -399,7 +397,8 @@ def section_optimization(out: Path, quick: bool) -> Section:
         fixed = (
             designs["gains"].gains if m not in ("gains", "filter") and "gains" in designs else None
         )
-        d = design_motion(p, method=m, quick=quick, gains=fixed)
+        # through the module: a caller (the tests) may replace it
+        d = motion.design_motion(p, method=m, quick=quick, gains=fixed)
         designs[m] = d
         fem = d.certificate["fem"][0]
         g = d.gains
@@ -546,7 +545,7 @@ def section_delay(out: Path, quick: bool) -> Section:
 def section_validation(out: Path, quick: bool) -> Section:
 
     s = Section("Validation: the Hermite FEM and a verdict on every claim")
-    fv = fem_validation((8, 16, 32) if quick else (8, 16, 32, 64))
+    fv = validate.fem_validation((8, 16, 32) if quick else (8, 16, 32, 64))
     rows = [
         [str(n), *[f"{e:.2e}" for e in errs]] for n, errs in zip(fv["n_elements"], fv["rel_errors"])
     ]
@@ -556,9 +555,12 @@ def section_validation(out: Path, quick: bool) -> Section:
         f"fitted order {fv['order_mode3']:.2f} for mode 3; the FEM set-point response differs from "
         f"the modal one (N = 32) by at most {fv['max_tip_difference_m']:.2e} m at the tip."
     )
-    cl = claims(quick)
+    cl = validate.claims(quick)  # through the module, as design_motion above
     s.tables.append(
-        (["#", "claim", "where", "how shearopt tests it", "verdict", "numbers"], table_rows(cl))
+        (
+            ["#", "claim", "where", "how shearopt tests it", "verdict", "numbers"],
+            validate.table_rows(cl),
+        )
     )
     s.numbers = {"fem": fv, "claims": [c.to_dict() for c in cl]}
     return s
