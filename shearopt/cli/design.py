@@ -167,6 +167,7 @@ def run(ns: argparse.Namespace) -> int:
         "worst_tip_settling_s": w["tip_settling_s"],
         "certified": des.certified,
         "not_certified_because": des.certificate.get("reasons", []),
+        "box_note": des.box_note,
         "json": str(path),
         "png": str(png),
     }
@@ -178,6 +179,7 @@ def run(ns: argparse.Namespace) -> int:
             f"{des.method}: k = {g.k:.4f} V m^2, k1 = {g.k1:.3f} V/m, k2 = {g.k2:.4f} V/(m s); "
             f"worst tip settling {w['tip_settling_s']:.3f} s over {len(des.metrics)} scenario(s); "
             f"certified: {des.certified}; wrote {path} and {png}"
+            + (f"\n{des.box_note}" if des.box_note else "")
         )
         for why in des.certificate.get("reasons", []):
             print(f"  not certified: {why}")
