@@ -41,7 +41,7 @@ def _design(cache: Path, name: str, kwargs: dict[str, object], quick: bool) -> M
             return {"infeasible": str(exc)}
 
     res = cached_json(
-        cache, f"design-{name}", {"kwargs": repr(kwargs), "quick": quick, "v": 2}, compute
+        cache, f"design-{name}", {"kwargs": repr(kwargs), "quick": quick, "v": 3}, compute
     )
     if "infeasible" in res:
         return str(res["infeasible"])
@@ -154,6 +154,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "scenarios_checked": v.certificate["scenarios_checked"],
                 "gains": v.gains.as_array(),
                 "seconds": v.seconds,
+                # a box design: the box met (a sub-box when the requested one is too large)
+                "box": v.box,
+                "box_scale": v.box_scale,
+                "box_note": v.box_note,
             }
             for k, v in designs.items()
         },

@@ -201,15 +201,30 @@ def measure(study_dir: Path, tests: bool, python: str = sys.executable) -> list[
             f"{why.splitlines()[0][:400]} (0.2.0 claimed 0.230 s over 219 sampled scenarios: "
             "a sampled worst case, withdrawn).",
         ]
-    if robust is not None:
+    scale = None if robust is None else robust.get("box_scale")
+    if robust is not None and scale is not None and scale < 1:
+        box = ", ".join(
+            f"{k} {lo:.4g}-{hi:.4g}" for k, (lo, hi) in (robust.get("box") or {}).items()
+        )
+        lines += [
+            "",
+            "- Robust shaped reference over payload 0-1, damping 0.25-2 %, drive lag 0-5 ms: the "
+            "spec is not met over the whole box (the worst-case search finds scenarios it misses); "
+            f"bisecting toward the nominal arm, it is met over {100 * scale:.0f} % of it ({box}): "
+            f"worst tip settling {robust['worst']['tip_settling_s']:.3f} s found by the search "
+            f"(certified: {robust['certified']}; {robust['seconds']:.0f} s). 0.2.0's 0.230 s over "
+            "the whole box was a sampled worst case, withdrawn.",
+        ]
+    elif robust is not None:
         n = robust.get("scenarios_checked", "?")
         lines += [
             "",
             f"- Robust shaped reference over payload 0-1, damping 0.25-2 %, drive lag 0-5 ms: worst "
-            f"tip settling {robust['worst']['tip_settling_s']:.3f} s over the {n} scenarios checked "
-            f"(certified: {robust['certified']}; {robust['seconds']:.0f} s). The nominal designs are "
-            "unstable somewhere in that box.",
+            f"tip settling {robust['worst']['tip_settling_s']:.3f} s found by the worst-case search "
+            f"({n} scenarios checked; certified: {robust['certified']}; {robust['seconds']:.0f} s). "
+            "The nominal designs are unstable somewhere in that box.",
         ]
+    if robust is not None and (scale is None or scale >= 1):
         trade = {r["design"]: r for r in study["tradeoff"]}
         shapers = {k: v for k, v in trade.items() if k.endswith("(robust gains)")}
         if shapers and "shaped (robust box)" in trade:
